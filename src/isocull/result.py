@@ -1,0 +1,121 @@
+"""One result type for culling, exhaustive search and any baseline optimizer."""
+
+from __future__ import annotations
+
+import enum
+import json
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+__all__ = ["LoopRow", "Result", "Status"]
+
+
+class Status(str, enum.Enum):
+    """How a search ended."""
+
+    OPTIMAL = "optimal"  # the certified grid optimum (value may be 0: see message)
+    INFEASIBLE = "infeasible"  # no design satisfies the constraints
+    STOPPED = "stopped"  # interrupted by a callback; resume from the checkpoint
+
+
+@dataclass(frozen=True)
+class LoopRow:
+    """One culling loop, as in Table 5.8.
+
+    Attributes:
+        loop: loop number i.
+        candidate: design index p_i whose workspace was searched.
+        candidate_value: its index value (a lower... exact if ``complete``, else an upper bound).
+        complete: False when the workspace search stopped early (§5.5 truncated search).
+        incumbent: best known design after the loop; ``incumbent_value`` its value ŝ.
+        present: designs in P_i at the start of the loop.
+        culled: designs removed during the loop.
+        design_evaluations: pair evaluations of the design sweep (5.6)/(5.11)/(5.18).
+        workspace_evaluations: pair evaluations of the workspace search (5.4)/(5.16).
+    """
+
+    loop: int
+    candidate: int
+    candidate_value: float
+    complete: bool
+    incumbent: int
+    incumbent_value: float
+    present: int
+    culled: int
+    design_evaluations: int
+    workspace_evaluations: int
+
+    @property
+    def total_evaluations(self) -> int:
+        return self.design_evaluations + self.workspace_evaluations
+
+
+@dataclass(frozen=True)
+class Result:
+    """The outcome of a search over a discrete design space and workspace.
+
+    Attributes:
+        status, message: how it ended, in words.
+        method: ``"culling"`` or ``"exhaustive"``.
+        index: ``"gii"`` or the local index of a minimax study.
+        design_index: the optimum's integer index (smallest index among ties), -1 if none.
+        optimum: the optimum's named parameter values (design axes and derived ones).
+        value: its GII (3.6) or worst-case local index (5.12).
+        x_min: pose of the smallest σ_min (GII) or smallest s (minimax), x̲ of (5.4).
+        x_max: pose of the largest σ_max (GII only), x̃ of (5.4).
+        sigma_min, sigma_max: min σ_min and max σ_max of the optimum (GII only).
+        N, N_feasible, M: design-space size, designs meeting the constraints, poses.
+        evaluations: pair evaluations spent; ``design_evaluations`` and
+            ``workspace_evaluations`` split it as Table 5.9.
+        exhaustive_evaluations: N_feasible × M, the global search's cost.
+        unreachable, nonfinite: pair evaluations at unreachable poses and with
+            non-finite matrices (treated as singular).
+        loops: per-loop rows (culling only).
+        wall_s, compile_s: seconds of search and of one-time compilation.
+    """
+
+    status: Status
+    message: str
+    method: str
+    index: str
+    design_index: int
+    optimum: dict[str, float]
+    value: float
+    x_min: dict[str, float] | None
+    x_max: dict[str, float] | None
+    sigma_min: float | None
+    sigma_max: float | None
+    N: int
+    N_feasible: int
+    M: int
+    evaluations: int
+    design_evaluations: int
+    workspace_evaluations: int
+    unreachable: int
+    nonfinite: int
+    loops: tuple[LoopRow, ...] = field(default_factory=tuple)
+    wall_s: float = 0.0
+    compile_s: float = 0.0
+
+    @property
+    def exhaustive_evaluations(self) -> int:
+        return self.N_feasible * self.M
+
+    @property
+    def ratio(self) -> float:
+        """Global search : culling effort, as Table 5.7."""
+        return self.exhaustive_evaluations / self.evaluations if self.evaluations else float("nan")
+
+    def to_dict(self, timings: bool = True) -> dict[str, Any]:
+        d = asdict(self)
+        d["status"] = self.status.value
+        d["loops"] = [asdict(r) for r in self.loops]
+        d["exhaustive_evaluations"] = self.exhaustive_evaluations
+        d["ratio"] = self.ratio
+        if not timings:
+            d.pop("wall_s")
+            d.pop("compile_s")
+        return d
+
+    def to_json(self, **kw: Any) -> str:
+        return json.dumps(self.to_dict(), **kw)

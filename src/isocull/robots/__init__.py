@@ -1,0 +1,42 @@
+"""Robot models (Appendix A) and the explicit registry.
+
+To add a mechanism, write one module with a frozen dataclass like
+:class:`~isocull.robots.planar_elbow.PlanarElbow` (class metadata + Numba matrix
+kernels) and pass the class to :func:`register`.
+"""
+
+from __future__ import annotations
+
+from isocull.errors import RobotNotFound
+from isocull.robots.base import MatrixSpec, Robot, RobotBase
+from isocull.robots.planar_elbow import PlanarElbow, margin_forearm
+from isocull.robots.planar_rr import PlanarRR
+
+__all__ = ["MatrixSpec", "PlanarElbow", "PlanarRR", "Robot", "RobotBase", "get_robot", "known_robots", "margin_forearm", "register"]
+
+_REGISTRY: dict[str, type] = {}
+
+
+def register(cls: type) -> type:
+    """Add a robot class to the registry (usable as a decorator); returns it."""
+    for attr in ("name", "parameters", "defaults", "pose", "matrices"):
+        if not hasattr(cls, attr):
+            raise TypeError(f"robot class {cls.__name__} lacks the class attribute {attr!r}")
+    _REGISTRY[cls.name] = cls
+    return cls
+
+
+def get_robot(name: str) -> type:
+    """The registered robot class called ``name``; the error lists the known names."""
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        raise RobotNotFound(name, list(_REGISTRY)) from None
+
+
+def known_robots() -> list[str]:
+    return sorted(_REGISTRY)
+
+
+register(PlanarElbow)
+register(PlanarRR)

@@ -1,0 +1,98 @@
+"""The robot protocol: what the engine needs to know about a mechanism.
+
+A robot module defines one final, frozen dataclass whose *class attributes* describe
+the model to the engine, and whose *instances* hold parameter values for use from
+Python. The engine never imports plotting and never sees a robot instance: it uses
+only the class metadata and the compiled matrix kernels.
+
+A matrix kernel is a Numba ``@njit`` function::
+
+    kernel(p: float64[:], x: float64[:], out: float64[:, :]) -> float
+
+``p`` is the parameter vector laid out as ``parameters`` (plus, after it, any
+scaling design variables, which the kernel ignores), ``x`` the pose laid out as
+``pose``. It writes the design matrix into ``out[:rows, :cols]`` and returns 0.0
+if ``x`` is reachable, or the distance from ``x`` to the reachable workspace
+(> 0, ``inf`` if unknown) if it is not, in which case ``out`` is ignored. The
+distance feeds the augmented index s'' (5.28). A reachable but singular pose is
+reachable: write the (possibly infinite) matrix; non-finite entries are counted and
+treated as singular by the engine.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, fields
+from typing import Any, ClassVar, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from isocull.errors import StudyError
+
+__all__ = ["MatrixSpec", "Robot", "RobotBase"]
+
+
+@dataclass(frozen=True)
+class MatrixSpec:
+    """One design matrix a robot offers.
+
+    Attributes:
+        rows, cols: its shape.
+        kernel: the compiled kernel (see module docstring).
+        doc: what the matrix maps, with the thesis equation.
+        convention: the scaling convention that fits its definition (scaling module).
+    """
+
+    rows: int
+    cols: int
+    kernel: Callable[..., float]
+    doc: str
+    convention: str
+
+
+@runtime_checkable
+class Robot(Protocol):
+    """What every registered robot class provides."""
+
+    name: ClassVar[str]
+    parameters: ClassVar[tuple[str, ...]]
+    defaults: ClassVar[Mapping[str, float]]
+    pose: ClassVar[tuple[str, ...]]
+    matrices: ClassVar[Mapping[str, MatrixSpec]]
+
+
+class RobotBase:
+    """Shared Python-side helpers; subclasses are frozen dataclasses with one field per parameter."""
+
+    name: ClassVar[str]
+    parameters: ClassVar[tuple[str, ...]]
+    defaults: ClassVar[Mapping[str, float]]
+    pose: ClassVar[tuple[str, ...]]
+    matrices: ClassVar[Mapping[str, MatrixSpec]]
+
+    def vector(self) -> NDArray[np.float64]:
+        """Parameter vector in kernel order."""
+        vals = {f.name: getattr(self, f.name) for f in fields(self)}  # type: ignore[arg-type]
+        return np.array([float(vals[n]) for n in self.parameters])
+
+    @classmethod
+    def spec(cls, matrix: str) -> MatrixSpec:
+        if matrix not in cls.matrices:
+            raise StudyError("matrix", matrix, f"robot {cls.name!r} offers: " + ", ".join(cls.matrices))
+        return cls.matrices[matrix]
+
+    def matrix(self, matrix: str, pose: ArrayLike) -> tuple[NDArray[np.float64], float]:
+        """Evaluate one design matrix at one pose: (G, distance outside the reachable set)."""
+        s = self.spec(matrix)
+        x = np.asarray(pose, dtype=np.float64)
+        if x.shape != (len(self.pose),):
+            raise StudyError("pose", x.tolist(), f"expected {len(self.pose)} coordinates {self.pose}")
+        out = np.full((s.rows, s.cols), np.nan)
+        dist = float(s.kernel(self.vector(), x, out))
+        return out, dist
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]):
+        kw = {**cls.defaults, **{k: v for k, v in values.items() if k in cls.parameters}}
+        return cls(**kw)  # type: ignore[call-arg]

@@ -1,0 +1,101 @@
+"""Planar elbow (2R) manipulator of Fig 3.1 / 5.1, with the (5.23) forearm rule.
+
+Parameters: l1, l2 (link lengths) and ``elbow`` (+1 or −1, the IK branch).
+Pose: (x, y), the end point in the base frame. The Jacobian J maps joint rates to
+end-point velocity, v = J q̇ (3.1); its transpose maps forces to torques (3.2); both
+have the same singular values.
+
+    J = [[−l1 s1 − l2 s12, −l2 s12], [l1 c1 + l2 c12, l2 c12]]
+
+which is (A.67) written with the joint positions q0, q1, q2.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+from numba import njit
+
+from isocull.robots.base import MatrixSpec, RobotBase
+
+__all__ = ["PlanarElbow", "ik_2r", "margin_forearm"]
+
+
+def margin_forearm(l1: float, x_max: float, y: float, K: float) -> float:
+    """Minimum forearm length of (5.23) that keeps a margin K inside the reachable set."""
+    return max(abs(math.sqrt(x_max**2 + y**2) - l1), abs(y - l1)) + K
+
+
+@njit(cache=True, error_model="numpy")
+def ik_2r(l1, l2, x, y, elbow):
+    """Inverse kinematics of a 2R arm: (dist, q1, q2) with dist > 0 if unreachable."""
+    r2 = x * x + y * y
+    r = math.sqrt(r2)
+    if r > l1 + l2:
+        return r - (l1 + l2), 0.0, 0.0
+    if r < abs(l1 - l2):
+        return abs(l1 - l2) - r, 0.0, 0.0
+    c2 = (r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    if c2 > 1.0:
+        c2 = 1.0
+    elif c2 < -1.0:
+        c2 = -1.0
+    s2 = math.sqrt(1.0 - c2 * c2)
+    if elbow < 0:
+        s2 = -s2
+    q2 = math.atan2(s2, c2)
+    q1 = math.atan2(y, x) - math.atan2(l2 * s2, l1 + l2 * c2)
+    return 0.0, q1, q2
+
+
+@njit(cache=True, error_model="numpy")
+def jacobian_2r(l1, l2, q1, q2, out):
+    s1 = math.sin(q1)
+    c1 = math.cos(q1)
+    s12 = math.sin(q1 + q2)
+    c12 = math.cos(q1 + q2)
+    out[0, 0] = -l1 * s1 - l2 * s12
+    out[0, 1] = -l2 * s12
+    out[1, 0] = l1 * c1 + l2 * c12
+    out[1, 1] = l2 * c12
+
+
+@njit(cache=True, error_model="numpy")
+def _jacobian(p, x, out):
+    dist, q1, q2 = ik_2r(p[0], p[1], x[0], x[1], p[2])
+    if dist > 0.0:
+        return dist
+    jacobian_2r(p[0], p[1], q1, q2, out)
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _jacobian_t(p, x, out):
+    dist, q1, q2 = ik_2r(p[0], p[1], x[0], x[1], p[2])
+    if dist > 0.0:
+        return dist
+    jacobian_2r(p[0], p[1], q1, q2, out)
+    t = out[0, 1]
+    out[0, 1] = out[1, 0]
+    out[1, 0] = t
+    return 0.0
+
+
+@dataclass(frozen=True)
+class PlanarElbow(RobotBase):
+    """Planar elbow manipulator (Fig 3.1), lengths in any consistent unit."""
+
+    l1: float = 5.0
+    l2: float = 4.0
+    elbow: float = 1.0
+
+    name: ClassVar[str] = "planar-elbow"
+    parameters: ClassVar[tuple[str, ...]] = ("l1", "l2", "elbow")
+    defaults: ClassVar[dict[str, float]] = {"l1": 5.0, "l2": 4.0, "elbow": 1.0}
+    pose: ClassVar[tuple[str, ...]] = ("x", "y")
+    matrices: ClassVar[dict[str, MatrixSpec]] = {
+        "jacobian": MatrixSpec(2, 2, _jacobian, "v = J q̇ (3.1)", "serial"),
+        "jacobian_transpose": MatrixSpec(2, 2, _jacobian_t, "τ = Jᵀ f (3.2)", "serial"),
+    }

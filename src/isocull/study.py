@@ -1,0 +1,302 @@
+"""Study files: parse and validate a TOML study into a :class:`Problem` the engine can run.
+
+A study names the robot and its fixed parameters, the design space, the workspace,
+the scaling, the matrix and index, and the method. Every error is reported with its
+dotted path and value (pydantic collects them all); see ``README.md`` for the format.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from isocull.designspace import Axis, DesignSpace
+from isocull.errors import ShapeError, StudyError
+from isocull.kernels import INDEX_GII, INDEX_INERTIA, INDEX_INVCOND, Kernels, build_kernels
+from isocull.robots import get_robot
+from isocull.scaling import Convention, task_matrix, task_scaling
+from isocull.workspace import Workspace, choose_tip_samples, rotational_sample_target, solid_angle_samples
+
+__all__ = ["Problem", "Study", "StudyValidationError", "load_study", "parse_study"]
+
+INDEX_KINDS = {"gii": INDEX_GII, "inverse-condition": INDEX_INVCOND, "inertia": INDEX_INERTIA}
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class AxisSpec(_Model):
+    """One axis: ``{min, max, step}``, ``{values}`` or ``{value}`` (workspace only)."""
+
+    min: float | None = None
+    max: float | None = None
+    step: float | None = None
+    values: list[float] | None = None
+    value: float | None = None
+    half: bool = False
+
+    @model_validator(mode="after")
+    def _one_form(self) -> "AxisSpec":
+        rng = [self.min is not None, self.max is not None, self.step is not None]
+        forms = int(all(rng)) + int(self.values is not None) + int(self.value is not None)
+        if any(rng) and not all(rng):
+            raise ValueError("a range needs all of min, max and step")
+        if forms != 1:
+            raise ValueError("give exactly one of {min, max, step}, values, or value")
+        if all(rng):
+            if self.step <= 0:  # type: ignore[operator]
+                raise ValueError(f"step must be > 0, got {self.step}")
+            if self.min > self.max:  # type: ignore[operator]
+                raise ValueError(f"min ({self.min}) must be ≤ max ({self.max})")
+        if self.values is not None and len(self.values) == 0:
+            raise ValueError("values must not be empty")
+        return self
+
+    def as_dict(self) -> dict[str, Any]:
+        return {k: v for k, v in self.model_dump().items() if v is not None}
+
+
+class DesignSpec(_Model):
+    axes: dict[str, AxisSpec] = Field(min_length=1)
+    derived: dict[str, str] = {}
+    constraints: list[str] = []
+    initial: dict[str, float] | None = None
+
+
+class SolidAngleSpec(_Model):
+    """Uniform (tip, sweep) sampling of a cone of half-angle ``tip_max_deg`` (B.2)."""
+
+    tip: str
+    sweep: str
+    tip_max_deg: float = Field(gt=0, le=180)
+    N: int | None = Field(default=None, ge=1, le=1000)
+
+
+class WorkspaceSpec(_Model):
+    axes: dict[str, AxisSpec] = {}
+    solid_angle: SolidAngleSpec | None = None
+
+
+class ScalingSpec(_Model):
+    """S'_T (``task``), S'_R (``task_rotation_deg`` or ``task_rotation``) and S_J (``joint``)."""
+
+    convention: Literal["parallel", "mass", "serial", "velocity"] | None = None
+    task: list[float] | None = None
+    task_rotation_deg: float = 0.0
+    task_rotation: list[list[float]] | None = None
+    task_frame: Literal["base", "end-effector"] = "base"
+    frame_angle: str | None = None
+    joint: list[float | str] | None = None
+
+
+class SearchSpec(_Model):
+    truncate: bool = True
+    block: int = Field(default=4096, ge=1, le=1 << 22)
+    chunk: int = Field(default=1 << 22, ge=1)
+
+
+class Study(_Model):
+    name: str = "study"
+    description: str = ""
+    robot: str
+    matrix: str
+    index: Literal["gii", "inverse-condition", "inertia"] = "gii"
+    augmented: bool = False
+    method: Literal["culling", "exhaustive"] = "culling"
+    robot_parameters: dict[str, float] = {}
+    design: DesignSpec
+    workspace: WorkspaceSpec
+    scaling: ScalingSpec = ScalingSpec()
+    search: SearchSpec = SearchSpec()
+
+    def fingerprint(self) -> str:
+        """Hash of everything that determines the result (not the method's tuning)."""
+        d = self.model_dump(exclude={"search": {"chunk"}, "name": True, "description": True})
+        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+
+
+class StudyValidationError(StudyError):
+    """All validation errors of a study at once, one ``path = value: reason`` per line."""
+
+    def __init__(self, errors: list[tuple[str, Any, str]]):
+        self.errors = errors
+        f, v, r = errors[0]
+        StudyError.__init__(self, f, v, r)
+        self.args = ("\n".join(f"{f} = {v!r}: {r}" for f, v, r in errors),)
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+def parse_study(data: dict[str, Any]) -> Study:
+    """Validate a study given as a dict (e.g. parsed TOML)."""
+    try:
+        return Study.model_validate(data)
+    except ValidationError as exc:
+        errs = []
+        for e in exc.errors():
+            path = ".".join(str(p) for p in e["loc"]) or "study"
+            msg = e["msg"]
+            if e["type"] == "extra_forbidden":
+                msg = "unknown key"
+            errs.append((path, e.get("input"), msg))
+        raise StudyValidationError(errs) from None
+
+
+def load_study(path: str | Path) -> Study:
+    """Read and validate a TOML study file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise StudyError("study file", str(p), exc.strerror or "cannot be read") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError("study file", str(p), f"not valid TOML: {exc}") from None
+    return parse_study(data)
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Everything the engine needs, built once from a study."""
+
+    study: Study
+    robot: type
+    design: DesignSpace
+    workspace: Workspace
+    index_kind: int
+    rows: int
+    cols: int
+    ctx: tuple
+    initial: int
+    kernels: Kernels
+
+    @property
+    def is_gii(self) -> bool:
+        return self.index_kind == INDEX_GII
+
+    def pose(self, i: int) -> dict[str, float] | None:
+        if i < 0:
+            return None
+        return {n: float(v) for n, v in zip(self.workspace.names, self.workspace.points[i])}
+
+    def design_values(self, d: int) -> dict[str, float]:
+        """Named values of design d: its axes, derived parameters and scaling variables."""
+        vals, _ = self.design.decode(d)
+        keep = set(self.design.names) | {n for n, _ in self.design.derived}
+        return {n: v for n, v in vals.items() if n in keep}
+
+    @classmethod
+    def from_study(cls, study: Study) -> "Problem":
+        robot = get_robot(study.robot)
+        spec = robot.spec(study.matrix)
+        m, n = spec.rows, spec.cols
+        sc = study.scaling
+        conv = Convention.parse(sc.convention or spec.convention)
+        joint_dim, task_dim = (n, m) if conv == Convention.SERIAL else (m, n)
+
+        # parameter vector: robot parameters, then scaling design variables
+        params = list(robot.parameters)
+        joint = list(sc.joint) if sc.joint is not None else [1.0] * joint_dim
+        if len(joint) != joint_dim:
+            raise ShapeError("scaling.joint", (len(joint),), f"({joint_dim},): one entry per {'joint' if conv != Convention.MASS else 'force'} axis of the {m}×{n} {study.matrix}")
+        for j, v in enumerate(joint):
+            if isinstance(v, str):
+                if v in robot.parameters:
+                    raise StudyError(f"scaling.joint[{j}]", v, "names a robot parameter; use a new variable name")
+                if v not in params:
+                    params.append(v)
+            elif not (math.isfinite(v) and v > 0):
+                raise StudyError(f"scaling.joint[{j}]", v, "actuator maxima must be finite and > 0")
+        extra = set(params[len(robot.parameters):])
+        slots = {p: i for i, p in enumerate(params)}
+
+        axes = []
+        for name, a in study.design.axes.items():
+            if a.value is not None or a.half:
+                raise StudyError(f"design.axes.{name}", a.as_dict(), "design axes take {min, max, step} or values")
+            ax = Axis.range(name, a.min, a.max, a.step) if a.values is None else Axis.of(name, a.values)  # type: ignore[arg-type]
+            if name in extra and np.any(ax.values <= 0):
+                raise StudyError(f"design.axes.{name}", ax.values.min(), "actuator scale factors must be > 0")
+            axes.append(ax)
+        missing_extra = extra - set(study.design.axes) - set(study.design.derived)
+        if missing_extra:
+            raise StudyError("scaling.joint", sorted(missing_extra), "names that are neither design axes nor derived")
+        fixed = {k: v for k, v in robot.defaults.items() if k not in study.design.axes and k not in study.design.derived}
+        for k, v in study.robot_parameters.items():
+            if k not in robot.parameters:
+                raise StudyError(f"robot_parameters.{k}", v, f"unknown parameter of {robot.name}; known: " + ", ".join(robot.parameters))
+            if k in study.design.axes or k in study.design.derived:
+                raise StudyError(f"robot_parameters.{k}", v, "is also a design axis or derived parameter")
+            fixed[k] = v
+        design = DesignSpace.build(axes, params, fixed, study.design.derived, study.design.constraints)
+        if design.size > 2**40:
+            raise StudyError("design.axes", design.size, "more than 2⁴⁰ designs")
+
+        # workspace
+        ws = study.workspace
+        for name in ws.axes:
+            if name not in robot.pose:
+                raise StudyError(f"workspace.axes.{name}", name, f"unknown pose coordinate of {robot.name}; known: " + ", ".join(robot.pose))
+        values = {k: Workspace.axis_values(f"workspace.axes.{k}", a.as_dict()) for k, a in ws.axes.items()}
+        solid = None
+        if ws.solid_angle is not None:
+            sa = ws.solid_angle
+            for k in (sa.tip, sa.sweep):
+                if k not in robot.pose:
+                    raise StudyError("workspace.solid_angle", k, "unknown pose coordinate; known: " + ", ".join(robot.pose))
+                if k in ws.axes:
+                    raise StudyError(f"workspace.axes.{k}", k, "is already sampled by the solid angle")
+            tip_max = math.radians(sa.tip_max_deg)
+            N = sa.N
+            if N is None:
+                counts = [len(v) for v in values.values() if len(v) > 1]
+                N = choose_tip_samples(rotational_sample_target(counts, 2), tip_max)
+            solid = (sa.tip, sa.sweep, solid_angle_samples(tip_max, N))
+        workspace = Workspace.grid(list(robot.pose), values, solid)
+
+        # scaling
+        task = sc.task if sc.task is not None else [1.0] * task_dim
+        if len(task) != task_dim:
+            raise ShapeError("scaling.task", (len(task),), f"({task_dim},): one maximum per task axis of the {m}×{n} {study.matrix}")
+        rot_col = -1
+        alpha = math.radians(sc.task_rotation_deg)
+        if sc.task_frame == "end-effector":
+            if sc.frame_angle is None or sc.frame_angle not in robot.pose:
+                raise StudyError("scaling.frame_angle", sc.frame_angle, "the end-effector frame needs the pose coordinate of its planar angle; known: " + ", ".join(robot.pose))
+            if sc.task_rotation is not None:
+                raise StudyError("scaling.task_rotation", sc.task_rotation, "use task_rotation_deg with an end-effector frame")
+            rot_col = robot.pose.index(sc.frame_angle)
+            if task_dim < 2:
+                raise StudyError("scaling.task_frame", sc.task_frame, "needs ≥ 2 task axes")
+        S_T = task_scaling(task, 0.0 if rot_col >= 0 else alpha, sc.task_rotation)
+        T = task_matrix(S_T, conv)
+        scaled = int(sc.task is not None or sc.joint is not None or sc.task_rotation is not None or alpha != 0.0 or rot_col >= 0)
+        sj_slot = np.array([slots[v] if isinstance(v, str) else -1 for v in joint], dtype=np.int64)
+        sj_fixed = np.array([1.0 if isinstance(v, str) else float(v) for v in joint])
+        kind = INDEX_KINDS[study.index]
+        if study.augmented and kind == INDEX_GII:
+            raise StudyError("augmented", True, "s'' (5.29) applies to local (minimax) indices, not the GII")
+        d_slots, sizes, offs, vals = design.kernel_arrays()
+        ip = np.array([int(conv), m, n, kind, int(study.augmented), rot_col, scaled], dtype=np.int64)
+        ctx = (
+            d_slots, sizes, offs, vals,
+            np.ascontiguousarray(design.template),
+            workspace.points,
+            sj_slot, sj_fixed,
+            np.ascontiguousarray(T), np.asarray(task, dtype=np.float64),
+            ip, np.array([alpha]),
+        )
+        initial = design.index_of(study.design.initial) if study.design.initial else design.center()
+        kernels = build_kernels(spec.kernel, design.finish)
+        return cls(study, robot, design, workspace, kind, m, n, ctx, initial, kernels)
