@@ -264,6 +264,7 @@ class CullingSolver:
                         "complete": row["complete"], "incumbent": s["inc"], "incumbent_value": s["s_hat"],
                         "present": row["present"], "culled": row["removed"] + acc["culled"],
                         "design_evaluations": acc["evals"], "workspace_evaluations": row["workspace_evaluations"],
+                        "x_min": s["xa"], "x_max": s["xb"],
                     }
                 )
                 s["loop"] += 1

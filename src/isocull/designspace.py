@@ -18,11 +18,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from isocull.errors import StudyError
-from isocull.expressions import translate
+from isocull.expressions import STACK, compile_program, run_program
 
 __all__ = ["Axis", "DesignSpace", "grid_values"]
 
@@ -72,24 +71,6 @@ class Axis:
         return int(self.values.size)
 
 
-@njit(cache=True)
-def _no_finish(p):
-    return True
-
-
-_FINISH_CACHE: dict[str, object] = {}
-
-
-def _compile_finish(source: str):
-    if not source:
-        return _no_finish
-    if source not in _FINISH_CACHE:
-        ns: dict[str, object] = {"math": math}
-        exec(source, ns)  # source is generated from validated ASTs only (expressions.translate)
-        _FINISH_CACHE[source] = njit(error_model="numpy")(ns["_finish"])
-    return _FINISH_CACHE[source]
-
-
 @dataclass(frozen=True)
 class DesignSpace:
     """A product of axes with ties, derived values and constraints, indexed lazily.
@@ -107,7 +88,8 @@ class DesignSpace:
     template: NDArray[np.float64]
     derived: tuple[tuple[str, str], ...] = ()
     constraints: tuple[str, ...] = ()
-    finish_source: str = field(default="", repr=False)
+    code: NDArray[np.int64] = field(default_factory=lambda: np.zeros(1, dtype=np.int64), repr=False)
+    consts: NDArray[np.float64] = field(default_factory=lambda: np.zeros(1), repr=False)
 
     @classmethod
     def build(
@@ -152,21 +134,13 @@ class DesignSpace:
             if not math.isfinite(v):
                 raise StudyError(f"robot_parameters.{n}", v, "must be finite")
             template[slots[n]] = float(v)
-        lines = []
-        for n, expr in derived.items():
-            lines.append(f"    p[{slots[n]}] = {translate(expr, slots, f'design.derived.{n}')}")
-        conds = [translate(c, slots, f"design.constraints[{i}]", boolean=True) for i, c in enumerate(constraints)]
+        code, consts = compile_program(list(derived.items()), list(constraints), slots)
         missing = [
             n for n in parameters if n not in seen and n not in derived and not math.isfinite(template[slots[n]])
         ]
         if missing:
             raise StudyError("robot_parameters", sorted(missing), "parameters without a value, axis or derivation")
-        if lines or conds:
-            src = "def _finish(p):\n" + "\n".join(lines) + "\n"
-            src += "    return " + (" and ".join(conds) if conds else "True") + "\n"
-        else:
-            src = ""
-        return cls(tuple(axes), dict(slots), template, tuple(derived.items()), tuple(constraints), src)
+        return cls(tuple(axes), dict(slots), template, tuple(derived.items()), tuple(constraints), code, consts)
 
     # -- sizes and indexing -------------------------------------------------
     @property
@@ -191,10 +165,9 @@ class DesignSpace:
         vals = np.concatenate([a.values for a in self.axes])
         return slots, sizes, offs, vals
 
-    @property
-    def finish(self):
-        """Compiled ``finish(p) -> bool``: derived values, then the constraints."""
-        return _compile_finish(self.finish_source)
+    def finish(self, p: NDArray[np.float64]) -> bool:
+        """Apply the derived values to p in place; True if every constraint holds."""
+        return bool(run_program(self.code, self.consts, p, np.empty(STACK)))
 
     def unravel(self, d: int) -> tuple[int, ...]:
         if not 0 <= d < self.size:

@@ -5,20 +5,25 @@ A study may write ``l2 = "max(abs(sqrt(x_max**2 + y**2) - l1), abs(y - l1)) + K"
 :mod:`ast` and only numbers, parameter names, + − * / ** %, comparisons, ``and``,
 ``or``, ``not`` and the functions below are accepted; anything else is an
 :class:`~isocull.errors.ExpressionError` naming the field. Accepted expressions
-are translated to Python source over a parameter vector ``p`` and compiled by
-Numba into the design decoder, so they cost nothing per evaluation beyond their
-arithmetic.
+are compiled to a small postfix program (:func:`compile_program`) that the design
+decoder interprets inside the compiled kernels (:func:`run_program`). Programs are
+data, not code: a new study with new expressions reuses the engine already compiled
+for its robot, instead of paying Numba's compilation again. A design is decoded once
+per sweep, so the interpretation cost (a few ns per operation) is negligible.
 """
 
 from __future__ import annotations
 
 import ast
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from numba import njit
 
 from isocull.errors import ExpressionError
 
-__all__ = ["FUNCTIONS", "CONSTANTS", "translate", "evaluate"]
+__all__ = ["CONSTANTS", "FUNCTIONS", "STACK", "compile_program", "evaluate", "run_program", "translate"]
 
 FUNCTIONS = {
     "abs": "abs",
@@ -130,3 +135,217 @@ def evaluate(source: str, values: Mapping[str, float], field: str = "expression"
     code = translate(source, {n: i for i, n in enumerate(names)}, field, boolean=boolean)
     p = [float(values[n]) for n in names]
     return eval(code, {"math": math, "__builtins__": {"abs": abs, "min": min, "max": max, "float": float}}, {"p": p})
+
+
+# -- postfix programs ------------------------------------------------------------
+STACK = 64
+_END, _CONST, _LOAD, _STORE = 0, 1, 2, 3
+_ARITH = {ast.Add: 4, ast.Sub: 5, ast.Mult: 6, ast.Div: 7, ast.Pow: 8, ast.Mod: 9}
+_NEG = 10
+_CMP = {ast.Lt: 11, ast.LtE: 12, ast.Gt: 13, ast.GtE: 14, ast.Eq: 15, ast.NotEq: 16}
+_AND, _OR, _NOT, _CHECK = 17, 18, 19, 20
+_F1 = {"abs": 30, "sqrt": 31, "sin": 32, "cos": 33, "tan": 34, "asin": 35, "acos": 36, "atan": 37,
+       "exp": 38, "log": 39, "floor": 40, "ceil": 41, "radians": 42, "degrees": 43}
+_F2 = {"atan2": 50, "hypot": 51, "min": 52, "max": 53}
+
+
+def compile_program(
+    derived: Sequence[tuple[str, str]], constraints: Sequence[str], slots: Mapping[str, int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Compile derived assignments (in order) and constraints to (code int64[:], consts float64[:]).
+
+    The program stores each derived value into its slot, then clears the feasibility
+    flag if a constraint is false (NaN compares false, so a NaN makes a design infeasible).
+    """
+    code: list[int] = []
+    consts: list[float] = []
+    depth = [0, 0]
+
+    def push(n: int = 1) -> None:
+        depth[0] += n
+        depth[1] = max(depth[1], depth[0])
+
+    def emit(node: ast.AST) -> None:
+        if isinstance(node, ast.Constant):
+            code.extend((_CONST, len(consts)))
+            consts.append(float(node.value))
+            push()
+        elif isinstance(node, ast.Name):
+            if node.id in slots:
+                code.extend((_LOAD, slots[node.id]))
+            else:
+                code.extend((_CONST, len(consts)))
+                consts.append(float(eval(CONSTANTS[node.id])))
+            push()
+        elif isinstance(node, ast.BinOp):
+            emit(node.left)
+            emit(node.right)
+            code.append(_ARITH[type(node.op)])
+            push(-1)
+        elif isinstance(node, ast.UnaryOp):
+            emit(node.operand)
+            if isinstance(node.op, ast.USub):
+                code.append(_NEG)
+            elif isinstance(node.op, ast.Not):
+                code.append(_NOT)
+        elif isinstance(node, ast.BoolOp):
+            emit(node.values[0])
+            for v in node.values[1:]:
+                emit(v)
+                code.append(_AND if isinstance(node.op, ast.And) else _OR)
+                push(-1)
+        elif isinstance(node, ast.Compare):
+            left = node.left
+            for i, (op, right) in enumerate(zip(node.ops, node.comparators)):
+                emit(left)
+                emit(right)
+                code.append(_CMP[type(op)])
+                push(-1)
+                if i:
+                    code.append(_AND)
+                    push(-1)
+                left = right
+        elif isinstance(node, ast.Call):
+            name = node.func.id  # type: ignore[attr-defined]
+            if name in _F1:
+                emit(node.args[0])
+                code.append(_F1[name])
+            else:
+                emit(node.args[0])
+                for a in node.args[1:]:
+                    emit(a)
+                    code.append(_F2[name])
+                    push(-1)
+        else:  # pragma: no cover - translate() has already rejected it
+            raise AssertionError(type(node).__name__)
+
+    def parse(src: str, field: str, boolean: bool) -> ast.AST:
+        translate(src, slots, field, boolean=boolean)  # validates, with clear errors
+        tree = ast.parse(src.strip(), mode="eval").body
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Call):
+                name = node.func.id  # type: ignore[attr-defined]
+                want = 1 if name in _F1 else None
+                if want is not None and len(node.args) != 1:
+                    raise ExpressionError(field, src, f"{name}() takes exactly one argument")
+                if name in ("atan2", "hypot") and len(node.args) != 2:
+                    raise ExpressionError(field, src, f"{name}() takes exactly two arguments")
+        return tree
+
+    for name, src in derived:
+        emit(parse(src, f"design.derived.{name}", False))
+        code.extend((_STORE, slots[name]))
+        push(-1)
+    for i, src in enumerate(constraints):
+        emit(parse(src, f"design.constraints[{i}]", True))
+        code.append(_CHECK)
+        push(-1)
+    if depth[1] > STACK:
+        raise ExpressionError("design", depth[1], f"expressions nest too deeply (stack {depth[1]} > {STACK})")
+    code.append(_END)
+    return np.array(code, dtype=np.int64), np.array(consts if consts else [0.0], dtype=np.float64)
+
+
+@njit(cache=True, error_model="numpy")
+def run_program(code, consts, p, stack):
+    """Interpret a program over the parameter vector p; returns feasibility."""
+    ok = True
+    sp = 0
+    pc = 0
+    while True:
+        op = code[pc]
+        pc += 1
+        if op == 0:
+            return ok
+        if op == 1:
+            stack[sp] = consts[code[pc]]
+            pc += 1
+            sp += 1
+        elif op == 2:
+            stack[sp] = p[code[pc]]
+            pc += 1
+            sp += 1
+        elif op == 3:
+            sp -= 1
+            p[code[pc]] = stack[sp]
+            pc += 1
+        elif op == 20:
+            sp -= 1
+            if not stack[sp] != 0.0:
+                ok = False
+        elif op == 10:
+            stack[sp - 1] = -stack[sp - 1]
+        elif op == 19:
+            stack[sp - 1] = 1.0 if stack[sp - 1] == 0.0 else 0.0
+        elif op >= 30 and op < 50:
+            x = stack[sp - 1]
+            if op == 30:
+                r = abs(x)
+            elif op == 31:
+                r = math.sqrt(x) if x >= 0.0 else math.nan
+            elif op == 32:
+                r = math.sin(x)
+            elif op == 33:
+                r = math.cos(x)
+            elif op == 34:
+                r = math.tan(x)
+            elif op == 35:
+                r = math.asin(x) if abs(x) <= 1.0 else math.nan
+            elif op == 36:
+                r = math.acos(x) if abs(x) <= 1.0 else math.nan
+            elif op == 37:
+                r = math.atan(x)
+            elif op == 38:
+                r = math.exp(x)
+            elif op == 39:
+                r = math.log(x) if x > 0.0 else (math.nan if x < 0.0 or x != x else -math.inf)
+            elif op == 40:
+                r = math.floor(x) if x == x and abs(x) != math.inf else x
+            elif op == 41:
+                r = math.ceil(x) if x == x and abs(x) != math.inf else x
+            elif op == 42:
+                r = x * (math.pi / 180.0)
+            else:
+                r = x * (180.0 / math.pi)
+            stack[sp - 1] = r
+        else:
+            sp -= 1
+            b = stack[sp]
+            a = stack[sp - 1]
+            if op == 4:
+                r = a + b
+            elif op == 5:
+                r = a - b
+            elif op == 6:
+                r = a * b
+            elif op == 7:
+                r = a / b
+            elif op == 8:
+                r = a**b
+            elif op == 9:
+                r = a % b if b != 0.0 else math.nan
+            elif op == 11:
+                r = 1.0 if a < b else 0.0
+            elif op == 12:
+                r = 1.0 if a <= b else 0.0
+            elif op == 13:
+                r = 1.0 if a > b else 0.0
+            elif op == 14:
+                r = 1.0 if a >= b else 0.0
+            elif op == 15:
+                r = 1.0 if a == b else 0.0
+            elif op == 16:
+                r = 1.0 if a != b else 0.0
+            elif op == 17:
+                r = 1.0 if (a != 0.0 and b != 0.0) else 0.0
+            elif op == 18:
+                r = 1.0 if (a != 0.0 or b != 0.0) else 0.0
+            elif op == 50:
+                r = math.atan2(a, b)
+            elif op == 51:
+                r = math.hypot(a, b)
+            elif op == 52:
+                r = a if a <= b else b
+            else:
+                r = a if a >= b else b
+            stack[sp - 1] = r

@@ -33,6 +33,7 @@ import numpy as np
 from numba import njit, prange
 
 from isocull._svd import MAX_DIM, extreme_sv
+from isocull.expressions import STACK, run_program
 
 __all__ = ["Kernels", "build_kernels", "INDEX_GII", "INDEX_INVCOND", "INDEX_INERTIA"]
 
@@ -90,20 +91,23 @@ class Kernels:
         self.exhaustive = exhaustive
 
 
-_CACHE: dict[tuple[int, int], Kernels] = {}
+_CACHE: dict[int, Kernels] = {}
 
 
-def build_kernels(matrix_kernel, finish) -> Kernels:
-    """Compile (lazily, on first call) the engine loops around one robot matrix kernel."""
-    key = (id(matrix_kernel), id(finish))
+def build_kernels(matrix_kernel) -> Kernels:
+    """Compile (lazily, on first call) the engine loops around one robot matrix kernel.
+
+    Everything else about a study (grids, scaling, expressions, index) is run-time data
+    in ``ctx``, so each robot matrix is compiled once per process.
+    """
+    key = id(matrix_kernel)
     if key in _CACHE:
         return _CACHE[key]
     mk = matrix_kernel
-    fin = finish
 
     @njit(error_model="numpy")
-    def decode(d, ctx, p, sjv):
-        slots, sizes, offs, vals, template, poses, sj_slot, sj_fixed, T, st, ip, fp = ctx
+    def decode(d, ctx, p, sjv, stk):
+        slots, sizes, offs, vals, template, poses, sj_slot, sj_fixed, T, st, ip, fp, code, consts = ctx
         for i in range(template.shape[0]):
             p[i] = template[i]
         r = d
@@ -111,7 +115,7 @@ def build_kernels(matrix_kernel, finish) -> Kernels:
             i = r % sizes[k]
             r //= sizes[k]
             p[slots[k]] = vals[offs[k] + i]
-        ok = fin(p)
+        ok = run_program(code, consts, p, stk)
         conv = ip[I_CONV]
         for j in range(sj_slot.shape[0]):
             s = p[sj_slot[j]] if sj_slot[j] >= 0 else sj_fixed[j]
@@ -121,7 +125,10 @@ def build_kernels(matrix_kernel, finish) -> Kernels:
     @njit(error_model="numpy")
     def pair(p, sjv, x, ctx, G, Gs, Tx, A, dg, of):
         """(v0, v1, code): (σ_min, σ_max) for the GII, (s, 0) for a local index; code 0/1/2."""
-        slots, sizes, offs, vals, template, poses, sj_slot, sj_fixed, T, st, ip, fp = ctx
+        ip = ctx[10]
+        fp = ctx[11]
+        T = ctx[8]
+        st = ctx[9]
         m = ip[I_M]
         n = ip[I_N]
         kind = ip[I_INDEX]
@@ -213,7 +220,7 @@ def build_kernels(matrix_kernel, finish) -> Kernels:
         M = poses.shape[0]
         p0 = np.empty(template.shape[0])
         sjv0 = np.empty(max(ctx[6].shape[0], 1))
-        decode(d, ctx, p0, sjv0)
+        decode(d, ctx, p0, sjv0, np.empty(STACK))
         lo = math.inf
         i_lo = -1
         far = 0.0
@@ -290,6 +297,7 @@ def build_kernels(matrix_kernel, finish) -> Kernels:
             G, Gs, Tx, A, dg, of = _scratch(ctx)
             p = np.empty(template.shape[0])
             sjv = np.empty(max(ctx[6].shape[0], 1))
+            stk = np.empty(STACK)
             present = 0
             culled = 0
             evals = 0
@@ -303,7 +311,7 @@ def build_kernels(matrix_kernel, finish) -> Kernels:
                 present += 1
                 if d == inc:
                     continue
-                decode(d, ctx, p, sjv)
+                decode(d, ctx, p, sjv, stk)
                 u = ub[d]
                 l = lb[d] if kind == INDEX_GII else np.float32(0.0)
                 dead = False
@@ -375,10 +383,11 @@ def build_kernels(matrix_kernel, finish) -> Kernels:
         for c in prange(nchunk):
             p = np.empty(template.shape[0])
             sjv = np.empty(max(ctx[6].shape[0], 1))
+            stk = np.empty(STACK)
             cnt = 0
             first = -1
             for d in range(start + c * per, min(end, start + (c + 1) * per)):
-                ok = decode(d, ctx, p, sjv)
+                ok = decode(d, ctx, p, sjv, stk)
                 alive[d] = 1 if ok else 0
                 if ok:
                     cnt += 1
@@ -414,8 +423,9 @@ def build_kernels(matrix_kernel, finish) -> Kernels:
             G, Gs, Tx, A, dg, of = _scratch(ctx)
             p = np.empty(template.shape[0])
             sjv = np.empty(max(ctx[6].shape[0], 1))
+            stk = np.empty(STACK)
             for d in range(start + c * per, min(end, start + (c + 1) * per)):
-                if not decode(d, ctx, p, sjv):
+                if not decode(d, ctx, p, sjv, stk):
                     values[d - start] = np.nan
                     continue
                 r_ok[c] += 1

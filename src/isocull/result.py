@@ -4,10 +4,22 @@ from __future__ import annotations
 
 import enum
 import json
+import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-__all__ = ["LoopRow", "Result", "Status"]
+__all__ = ["LoopRow", "Result", "Status", "json_safe"]
+
+
+def json_safe(obj: Any) -> Any:
+    """Replace NaN and ±inf by None, recursively, so the output is strict JSON."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    return obj
 
 
 class Status(str, enum.Enum):
@@ -25,13 +37,15 @@ class LoopRow:
     Attributes:
         loop: loop number i.
         candidate: design index p_i whose workspace was searched.
-        candidate_value: its index value (a lower... exact if ``complete``, else an upper bound).
+        candidate_value: its index value: exact if ``complete``, else the value over the poses searched
+            before it was proven worse than the incumbent (an upper bound).
         complete: False when the workspace search stopped early (§5.5 truncated search).
         incumbent: best known design after the loop; ``incumbent_value`` its value ŝ.
         present: designs in P_i at the start of the loop.
         culled: designs removed during the loop.
         design_evaluations: pair evaluations of the design sweep (5.6)/(5.11)/(5.18).
         workspace_evaluations: pair evaluations of the workspace search (5.4)/(5.16).
+        x_min, x_max: pose indices x̲_i and x̃_i found by the workspace search (-1: none).
     """
 
     loop: int
@@ -44,6 +58,8 @@ class LoopRow:
     culled: int
     design_evaluations: int
     workspace_evaluations: int
+    x_min: int = -1
+    x_max: int = -1
 
     @property
     def total_evaluations(self) -> int:
@@ -118,4 +134,4 @@ class Result:
         return d
 
     def to_json(self, **kw: Any) -> str:
-        return json.dumps(self.to_dict(), **kw)
+        return json.dumps(json_safe(self.to_dict()), **kw)

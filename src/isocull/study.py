@@ -296,7 +296,8 @@ class Problem:
             sj_slot, sj_fixed,
             np.ascontiguousarray(T), np.asarray(task, dtype=np.float64),
             ip, np.array([alpha]),
+            design.code, design.consts,
         )
         initial = design.index_of(study.design.initial) if study.design.initial else design.center()
-        kernels = build_kernels(spec.kernel, design.finish)
+        kernels = build_kernels(spec.kernel)
         return cls(study, robot, design, workspace, kind, m, n, ctx, initial, kernels)

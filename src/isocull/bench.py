@@ -1,0 +1,93 @@
+"""Benchmarks: ratios against baselines measured in the same run (``isocull bench``).
+
+* kernels: σ_min/σ_max evaluations per second of the compiled kernel vs numpy's
+  batched ``svd(compute_uv=False)`` on the same random matrices;
+* studies: culling effort and time on shipped studies, with the exhaustive count
+  N×M as the baseline (running it would take hours: rr-mass-fine is 1.5·10¹¹ pairs).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from isocull._svd import batch_extreme_sv
+from isocull.cull import CullingSolver
+from isocull.reproduce import study_path
+from isocull.study import Problem, load_study
+
+__all__ = ["bench_kernels", "bench_studies", "run_bench"]
+
+_SIZES = {"2x2": (2, 2, 400_000), "3x3": (3, 3, 400_000), "6x6": (6, 6, 100_000)}
+
+
+def _best_rate(fn: Callable[[], None], count: int, repeats: int) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return count / best
+
+
+def bench_kernels(repeats: int = 5, scale: float = 1.0) -> list[dict[str, Any]]:
+    rng = np.random.default_rng(0)
+    rows = []
+    for name, (m, n, B) in _SIZES.items():
+        B = max(1000, int(B * scale))
+        G = rng.standard_normal((B, m, n))
+        smin = np.empty(B)
+        smax = np.empty(B)
+        batch_extreme_sv(G[:10], smin[:10], smax[:10])  # compile / load from cache
+        ours = _best_rate(lambda: batch_extreme_sv(G, smin, smax), B, repeats)
+        ref = np.linalg.svd(G, compute_uv=False)
+        err = float(max(np.max(np.abs(smax / ref[:, 0] - 1)), np.median(np.abs(smin / ref[:, -1] - 1))))
+        theirs = _best_rate(lambda: np.linalg.svd(G, compute_uv=False), B, max(2, repeats // 2))
+        rows.append({"matrix": name, "isocull_per_s": ours, "numpy_per_s": theirs, "ratio": ours / theirs,
+                     "max_rel_err_sigma_max_or_median_sigma_min": err})
+    return rows
+
+
+def bench_studies(ids: tuple[str, ...] = ("rr-mass-fine", "table-4.1-row1", "fig-5.2")) -> list[dict[str, Any]]:
+    rows = []
+    for sid in ids:
+        problem = Problem.from_study(load_study(study_path(sid)))
+        first = CullingSolver(problem).run()  # includes compilation (reported separately)
+        warm = CullingSolver(problem)
+        res = warm.run()
+        assert res.design_index == first.design_index and res.value == first.value
+        rows.append({
+            "id": sid,
+            "N": res.N,
+            "M": res.M,
+            "evaluations": res.evaluations,
+            "evaluations_per_N_plus_M": res.evaluations / (res.N + res.M),
+            "exhaustive": res.exhaustive_evaluations,
+            "ratio": res.ratio,
+            "loops": len(res.loops),
+            "wall_s": res.wall_s,
+            "compile_s": first.compile_s,
+            "state_bytes_per_design": warm.state_bytes_per_design,
+            "optimum": res.optimum,
+            "value": res.value,
+        })
+    return rows
+
+
+def run_bench(quick: bool = False) -> dict[str, Any]:
+    """Everything ``isocull bench --json`` prints."""
+    try:
+        import numba
+
+        threads = numba.get_num_threads()
+    except Exception:  # pragma: no cover
+        threads = None
+    return {
+        "machine": {"cpus": os.cpu_count(), "numba_threads": threads, "numpy": np.__version__},
+        "kernels": bench_kernels(repeats=2 if quick else 5, scale=0.1 if quick else 1.0),
+        "studies": bench_studies(("table-4.1-row1", "fig-5.2") if quick else ("rr-mass-fine", "table-4.1-row1", "fig-5.2")),
+    }

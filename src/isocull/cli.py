@@ -1,0 +1,223 @@
+"""Command line: ``isocull run | reproduce | bench | demo | robots``.
+
+``main(argv) -> int``; exit code 0 on success, 2 for bad input (with one clear message
+naming the field and value, never a traceback), 1 for a reproduction that does not match.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+from isocull.errors import CheckpointError, IsocullError
+from isocull.result import json_safe
+
+__all__ = ["entry", "main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # argparse's own exit code 2, but no usage dump on stdout
+        self.print_usage(sys.stderr)
+        raise _UsageError(message)
+
+
+class _UsageError(Exception):
+    pass
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="isocull", description="Certified GII robot design optimization by culling (Stocco 1999).")
+    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+    r = sub.add_parser("run", help="run a study file")
+    r.add_argument("study", help="study TOML file")
+    r.add_argument("--json", action="store_true", help="print the result as JSON")
+    r.add_argument("--method", choices=["culling", "exhaustive"], help="override the study's method")
+    r.add_argument("--checkpoint", metavar="FILE", help="write the solver state here; resume from it if it exists")
+    r.add_argument("--checkpoint-interval", type=float, default=30.0, metavar="S", help="seconds between checkpoints")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    rp = sub.add_parser("reproduce", help="reproduce a thesis figure or table")
+    rp.add_argument("id", nargs="?", help="reproduction id (see --list)")
+    rp.add_argument("--list", action="store_true", help="list the reproductions")
+    rp.add_argument("--json", action="store_true")
+    b = sub.add_parser("bench", help="kernel and study benchmarks")
+    b.add_argument("--json", action="store_true")
+    b.add_argument("--quick", action="store_true", help="small sizes (smoke test)")
+    d = sub.add_parser("demo", help="run the Table 4.1 study by culling and by exhaustive search")
+    d.add_argument("--json", action="store_true")
+    sub.add_parser("robots", help="list the registered robots and their matrices")
+    return p
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, dict):
+        return ", ".join(f"{k}={_fmt(x)}" for k, x in v.items())
+    return str(v)
+
+
+def _print_result(con: Console, res) -> None:
+    t = Table(title=f"{res.method} · {res.index} · {res.status.value}", show_header=False)
+    t.add_row("optimum", _fmt(res.optimum))
+    t.add_row("GII" if res.index == "gii" else f"min_x {res.index}", _fmt(res.value))
+    if res.x_min is not None:
+        t.add_row("x̲ (worst σ_min)" if res.index == "gii" else "x̲ (worst s)", _fmt(res.x_min))
+    if res.x_max is not None:
+        t.add_row("x̃ (largest σ_max)", _fmt(res.x_max))
+    if res.sigma_min is not None:
+        t.add_row("σ_min, σ_max", f"{res.sigma_min:.6g}, {res.sigma_max:.6g}")
+    t.add_row("designs N (feasible)", f"{res.N:,} ({res.N_feasible:,})")
+    t.add_row("poses M", f"{res.M:,}")
+    t.add_row("evaluations", f"{res.evaluations:,} (design {res.design_evaluations:,}, workspace {res.workspace_evaluations:,})")
+    t.add_row("exhaustive N×M", f"{res.exhaustive_evaluations:,}")
+    t.add_row("global search : culling", f"{res.ratio:,.1f} : 1" if math.isfinite(res.ratio) else "n/a")
+    if res.unreachable or res.nonfinite:
+        t.add_row("unreachable / non-finite pairs", f"{res.unreachable:,} / {res.nonfinite:,} (treated as singular)")
+    t.add_row("wall / compile", f"{res.wall_s:.3f} s / {res.compile_s:.2f} s")
+    t.add_row("message", res.message)
+    con.print(t)
+    if res.loops:
+        lt = Table(title="culling loops (Table 5.8)")
+        for h in ("loop", "present", "culled", "design evals", "workspace evals", "candidate value", "ŝ"):
+            lt.add_column(h, justify="right")
+        for r in res.loops:
+            lt.add_row(str(r.loop), f"{r.present:,}", f"{r.culled:,}", f"{r.design_evaluations:,}",
+                       f"{r.workspace_evaluations:,}", f"{r.candidate_value:.4g}{'' if r.complete else ' (cut)'}",
+                       f"{r.incumbent_value:.4g}")
+        con.print(lt)
+
+
+def _run(args, out: Console, err: Console) -> int:
+    from isocull.cull import CullingSolver, exhaustive
+    from isocull.study import Problem, load_study
+
+    study = load_study(args.study)
+    if args.method:
+        study = study.model_copy(update={"method": args.method})
+    problem = Problem.from_study(study)
+    show = not args.json and not args.quiet
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
+                  TimeElapsedColumn(), TimeRemainingColumn(), console=err, disable=not show, transient=True) as prog:
+        task = prog.add_task("compiling", total=1, info="")
+
+        def cb(ev) -> bool:
+            prog.update(task, description=f"{ev.phase} (loop {ev.loop})", completed=ev.done, total=max(ev.total, 1),
+                        info=f"ŝ={ev.incumbent_value:.4g}")
+            return False
+
+        if study.method == "exhaustive":
+            if args.checkpoint:
+                err.print("note: --checkpoint applies to culling only; exhaustive search runs without it")
+            res = exhaustive(problem, callback=cb)
+        else:
+            res = CullingSolver(problem, checkpoint=args.checkpoint, checkpoint_interval=args.checkpoint_interval,
+                                callback=cb).run()
+    if args.json:
+        print(res.to_json())
+    else:
+        _print_result(out, res)
+    return 0
+
+
+def _reproduce(args, out: Console) -> int:
+    from isocull.reproduce import REPRODUCTIONS, reproduce
+
+    if args.list or not args.id:
+        if args.json:
+            print(json.dumps([{"id": k, "title": v[0]} for k, v in REPRODUCTIONS.items()]))
+        else:
+            for k, (title, _) in REPRODUCTIONS.items():
+                out.print(f"{k:12s} {title}")
+        return 0
+    rep = reproduce(args.id)
+    if args.json:
+        print(json.dumps(json_safe(rep.to_dict())))
+    else:
+        t = Table(title=f"{rep.id}: {rep.title}")
+        for h in ("quantity", "thesis", "ours", "tolerance", "match"):
+            t.add_column(h)
+        for r in rep.rows:
+            t.add_row(r["quantity"], _fmt(r["thesis"]), _fmt(r["ours"]), _fmt(r["tolerance"]),
+                      "[green]yes[/]" if r["match"] else "[red]NO[/]")
+        for r in rep.reported:
+            t.add_row(r["quantity"], "—", _fmt(r["ours"]), "—", r["note"] or "reported")
+        out.print(t)
+        for n in rep.notes:
+            out.print(f"note: {n}")
+    return 0 if rep.match else 1
+
+
+def _demo(args, out: Console) -> int:
+    from isocull.cull import cull, exhaustive
+    from isocull.reproduce import study_path
+    from isocull.study import Problem, load_study
+
+    problem = Problem.from_study(load_study(study_path("table-4.1-row1")))
+    res = cull(problem)
+    ex = exhaustive(problem)
+    same = res.design_index == ex.design_index and res.value == ex.value
+    if args.json:
+        print(json.dumps(json_safe({"culling": res.to_dict(), "exhaustive": ex.to_dict(), "identical": same})))
+        return 0 if same else 1
+    out.print("[bold]Table 4.1, row 1[/]: planar RR arm, inertia GII, desired accelerations (1, 1); thesis: l1 = 7.9, l2 = 8.7, GII = 0.096")
+    _print_result(out, res)
+    out.print(f"exhaustive search: optimum {_fmt(ex.optimum)}, GII {ex.value:.6g}, {ex.evaluations:,} evaluations, {ex.wall_s:.2f} s")
+    out.print(f"culling == exhaustive: {'yes' if same else 'NO'}; effort ratio {ex.evaluations / res.evaluations:.1f} : 1")
+    return 0 if same else 1
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    out = Console()
+    err = Console(stderr=True)
+    try:
+        args = _parser().parse_args(list(argv) if argv is not None else None)
+    except _UsageError as exc:
+        err.print(f"error: {exc}", markup=False, highlight=False)
+        return 2
+    try:
+        if args.cmd == "run":
+            return _run(args, out, err)
+        if args.cmd == "reproduce":
+            return _reproduce(args, out)
+        if args.cmd == "bench":
+            from isocull.bench import run_bench
+
+            res = run_bench(quick=args.quick)
+            if args.json:
+                print(json.dumps(json_safe(res)))
+            else:
+                out.print_json(json.dumps(res))
+            return 0
+        if args.cmd == "demo":
+            return _demo(args, out)
+        if args.cmd == "robots":
+            from isocull.robots import get_robot, known_robots
+
+            for name in known_robots():
+                cls = get_robot(name)
+                mats = ", ".join(f"{k} {s.rows}×{s.cols}" for k, s in cls.matrices.items())
+                out.print(f"{name}: parameters {', '.join(cls.parameters)}; pose {', '.join(cls.pose)}; matrices {mats}")
+            return 0
+    except CheckpointError as exc:
+        err.print(f"error: {exc}", markup=False, highlight=False)
+        return 2
+    except IsocullError as exc:
+        err.print(f"error: {exc}", markup=False, highlight=False)
+        return 2
+    except KeyboardInterrupt:
+        err.print("interrupted; with --checkpoint, run again to resume", markup=False)
+        return 130
+    return 2
+
+
+def entry() -> None:  # console script
+    sys.exit(main())
