@@ -53,55 +53,6 @@ def sv_2x2(a: float, b: float, c: float, d: float) -> tuple[float, float]:
 
 
 @njit(**_OPTS)
-def sv_3x3(G) -> tuple[float, float]:
-    """Extreme singular values of a 3×3 matrix (trigonometric closed form)."""
-    a00 = G[0, 0] * G[0, 0] + G[1, 0] * G[1, 0] + G[2, 0] * G[2, 0]
-    a11 = G[0, 1] * G[0, 1] + G[1, 1] * G[1, 1] + G[2, 1] * G[2, 1]
-    a22 = G[0, 2] * G[0, 2] + G[1, 2] * G[1, 2] + G[2, 2] * G[2, 2]
-    a01 = G[0, 0] * G[0, 1] + G[1, 0] * G[1, 1] + G[2, 0] * G[2, 1]
-    a02 = G[0, 0] * G[0, 2] + G[1, 0] * G[1, 2] + G[2, 0] * G[2, 2]
-    a12 = G[0, 1] * G[0, 2] + G[1, 1] * G[1, 2] + G[2, 1] * G[2, 2]
-    det = (
-        G[0, 0] * (G[1, 1] * G[2, 2] - G[1, 2] * G[2, 1])
-        - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
-        + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
-    )
-    q = (a00 + a11 + a22) / 3.0
-    if q == 0.0:
-        return 0.0, 0.0
-    b00 = a00 - q
-    b11 = a11 - q
-    b22 = a22 - q
-    p2 = (b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0
-    if p2 <= 1e-30 * q * q:
-        s = math.sqrt(q)
-        return min(s, abs(det) / (q)) if q > 0 else 0.0, s
-    p = math.sqrt(p2)
-    detb = (
-        b00 * (b11 * b22 - a12 * a12)
-        - a01 * (a01 * b22 - a12 * a02)
-        + a02 * (a01 * a12 - b11 * a02)
-    )
-    r = detb / (2.0 * p2 * p)
-    if r > 1.0:
-        r = 1.0
-    elif r < -1.0:
-        r = -1.0
-    phi = math.acos(r) / 3.0
-    l1 = q + 2.0 * p * math.cos(phi)
-    l3 = q + 2.0 * p * math.cos(phi + 2.0943951023931957)
-    l2 = 3.0 * q - l1 - l3
-    smax = math.sqrt(l1)
-    if l2 <= 0.0:
-        return 0.0, smax
-    smin = abs(det) / math.sqrt(l1 * l2)
-    s2 = math.sqrt(l2)
-    if smin > s2:
-        smin = s2
-    return smin, smax
-
-
-@njit(**_OPTS)
 def _tridiagonalize(A, k, diag, off):
     """Householder reduction of the symmetric k×k A (overwritten) to (diag, off).
 
@@ -256,12 +207,87 @@ def sv_general(G, m, n, A, diag, off) -> tuple[float, float]:
 
 
 @njit(**_OPTS)
+def sv_3x3(G, A, diag, off) -> tuple[float, float]:
+    """Extreme singular values of a 3×3 matrix (trigonometric closed form).
+
+    Near a repeated eigenvalue of GᵀG (|r| → 1) acos loses half the digits, so those
+    matrices — the near-isotropic designs the GII favours — take the general path.
+    """
+    a00 = G[0, 0] * G[0, 0] + G[1, 0] * G[1, 0] + G[2, 0] * G[2, 0]
+    a11 = G[0, 1] * G[0, 1] + G[1, 1] * G[1, 1] + G[2, 1] * G[2, 1]
+    a22 = G[0, 2] * G[0, 2] + G[1, 2] * G[1, 2] + G[2, 2] * G[2, 2]
+    a01 = G[0, 0] * G[0, 1] + G[1, 0] * G[1, 1] + G[2, 0] * G[2, 1]
+    a02 = G[0, 0] * G[0, 2] + G[1, 0] * G[1, 2] + G[2, 0] * G[2, 2]
+    a12 = G[0, 1] * G[0, 2] + G[1, 1] * G[1, 2] + G[2, 1] * G[2, 2]
+    det = (
+        G[0, 0] * (G[1, 1] * G[2, 2] - G[1, 2] * G[2, 1])
+        - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
+        + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
+    )
+    q = (a00 + a11 + a22) / 3.0
+    if q == 0.0:
+        return 0.0, 0.0
+    b00 = a00 - q
+    b11 = a11 - q
+    b22 = a22 - q
+    p2 = (b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0
+    if p2 <= 1e-30 * q * q:
+        s = math.sqrt(q)
+        return s, s
+    p = math.sqrt(p2)
+    detb = (
+        b00 * (b11 * b22 - a12 * a12)
+        - a01 * (a01 * b22 - a12 * a02)
+        + a02 * (a01 * a12 - b11 * a02)
+    )
+    r = detb / (2.0 * p2 * p)
+    if abs(r) > 1.0 - 1e-5:
+        return sv_general(G, 3, 3, A, diag, off)
+    phi = math.acos(r) / 3.0
+    l1 = q + 2.0 * p * math.cos(phi)
+    l3 = q + 2.0 * p * math.cos(phi + 2.0943951023931957)
+    l2 = 3.0 * q - l1 - l3
+    smax = math.sqrt(l1)
+    if l2 <= 0.0:
+        return 0.0, smax
+    smin = abs(det) / math.sqrt(l1 * l2)
+    s2 = math.sqrt(l2)
+    if smin > s2:
+        smin = s2
+    return smin, smax
+
+
+@njit(**_OPTS)
 def extreme_sv(G, m, n, A, diag, off) -> tuple[float, float]:
-    """Dispatch to the 2×2, 3×3 or general kernel for the leading m×n block of G."""
+    """Dispatch to the 2×2, 3×3 or general kernel for the leading m×n block of G.
+
+    Matrices with entries far from 1 in magnitude are rescaled first (rare), so that
+    squares and cubes in the closed forms neither underflow nor overflow.
+    """
+    mx = 0.0
+    for i in range(m):
+        for j in range(n):
+            a = abs(G[i, j])
+            if a > mx:
+                mx = a
+    if mx == 0.0:
+        return 0.0, 0.0
+    if mx < 1e-60 or mx > 1e60:
+        H = np.empty((m, n))
+        for i in range(m):
+            for j in range(n):
+                H[i, j] = G[i, j] / mx
+        s0, s1 = _extreme_sv(H, m, n, A, diag, off)
+        return s0 * mx, s1 * mx
+    return _extreme_sv(G, m, n, A, diag, off)
+
+
+@njit(**_OPTS)
+def _extreme_sv(G, m, n, A, diag, off) -> tuple[float, float]:
     if m == 2 and n == 2:
         return sv_2x2(G[0, 0], G[0, 1], G[1, 0], G[1, 1])
     if m == 3 and n == 3:
-        return sv_3x3(G)
+        return sv_3x3(G, A, diag, off)
     if m == 1 or n == 1:
         s = 0.0
         for i in range(m):

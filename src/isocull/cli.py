@@ -181,7 +181,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = _parser().parse_args(list(argv) if argv is not None else None)
     except _UsageError as exc:
-        err.print(f"error: {exc}", markup=False, highlight=False)
+        err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
         return 2
     try:
         if args.cmd == "run":
@@ -208,10 +208,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 out.print(f"{name}: parameters {', '.join(cls.parameters)}; pose {', '.join(cls.pose)}; matrices {mats}")
             return 0
     except CheckpointError as exc:
-        err.print(f"error: {exc}", markup=False, highlight=False)
+        err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
         return 2
     except IsocullError as exc:
-        err.print(f"error: {exc}", markup=False, highlight=False)
+        err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
         return 2
     except KeyboardInterrupt:
         err.print("interrupted; with --checkpoint, run again to resume", markup=False)

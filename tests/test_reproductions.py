@@ -1,0 +1,37 @@
+"""The thesis reproductions match (each computed from the models, never stored)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from isocull.cli import main
+from isocull.reproduce import reproduce
+
+
+@pytest.mark.parametrize("rid", ["fig-3.3", "fig-5.2", "table-4.1"])
+def test_reproduction_matches(rid):
+    """Every row of the reproduction is within its tolerance of the thesis."""
+    rep = reproduce(rid)
+    bad = [r for r in rep.rows if not r["match"]]
+    assert not bad, bad
+    assert len(rep.rows) >= 3
+
+
+def test_fig_5_2_candidates_and_json(capsys):
+    """`reproduce fig-5.2 --json` follows the documented schema and the candidate order 6, 3.3, 4.5."""
+    assert main(["reproduce", "fig-5.2", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["id"] == "fig-5.2" and d["rows"]
+    assert set(d["rows"][0]) == {"quantity", "thesis", "ours", "tolerance", "match"}
+    cands = [r["ours"] for r in d["rows"] if r["quantity"].startswith("candidate")]
+    assert cands == [6.0, 3.3, 4.5]
+
+
+def test_table_4_1_rows_use_thesis_symbols(capsys):
+    """Optimum parameters appear as rows named l1, l2 and the index as GII."""
+    assert main(["reproduce", "table-4.1", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    q = [r["quantity"] for r in d["rows"]]
+    assert sum(s.endswith(": l1") for s in q) == 3 and sum(s.endswith(": GII") for s in q) == 3

@@ -1,0 +1,100 @@
+"""Solver behaviour: checkpoint/resume identity, statistics, NaN accounting, infeasible spaces."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from isocull.cull import CullingSolver, cull, exhaustive
+from isocull.errors import CheckpointError
+from isocull.result import Status
+from isocull.study import Problem, parse_study
+
+
+def _study(**over):
+    d = {
+        "robot": "planar-rr", "matrix": "mass", "index": "gii",
+        "design": {"axes": {"l1": {"min": 4, "max": 12, "step": 0.2}, "l2": {"min": 4, "max": 12, "step": 0.2}}},
+        "workspace": {"axes": {"x": {"min": -5, "max": 5, "step": 1}, "y": {"min": 5, "max": 15, "step": 1}}},
+        "search": {"chunk": 97},
+    }
+    d.update(over)
+    return parse_study(d)
+
+
+def test_resume_after_interruption_gives_identical_result(tmp_path):
+    """Stopping mid-run and resuming from the checkpoint reproduces the uninterrupted result."""
+    problem = Problem.from_study(_study())
+    total = {"n": 0}
+
+    def count(ev):
+        total["n"] += 1
+
+    ref = CullingSolver(problem, callback=count).run()
+    assert total["n"] > 30
+    ck = tmp_path / "state.npz"
+    for stop_at in (3, total["n"] // 2, total["n"] - 2):
+        if ck.exists():
+            ck.unlink()
+        calls = {"n": 0}
+
+        def stopper(ev):
+            calls["n"] += 1
+            return calls["n"] == stop_at
+
+        first = CullingSolver(problem, checkpoint=ck, checkpoint_interval=1e9, callback=stopper).run()
+        assert first.status == Status.STOPPED and ck.exists()
+        resumed = CullingSolver(problem, checkpoint=ck).run()
+        assert resumed.to_dict(timings=False) == ref.to_dict(timings=False)
+
+
+def test_checkpoint_of_another_study_is_refused(tmp_path):
+    """A checkpoint written for one study cannot silently seed another."""
+    ck = tmp_path / "s.npz"
+    CullingSolver(Problem.from_study(_study()), checkpoint=ck).run()
+    other = _study(workspace={"axes": {"x": {"min": -4, "max": 4, "step": 1}, "y": {"min": 5, "max": 15, "step": 1}}})
+    with pytest.raises(CheckpointError, match="another study"):
+        CullingSolver(Problem.from_study(other), checkpoint=ck)
+    (tmp_path / "junk.npz").write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="cannot be read"):
+        CullingSolver(Problem.from_study(_study()), checkpoint=tmp_path / "junk.npz")
+
+
+def test_statistics_add_up_like_table_5_8():
+    """Per-loop rows: present_{i+1} = present_i − culled_i, totals sum, last loop culls to 1."""
+    res = cull(_study())
+    rows = res.loops
+    assert rows[0].present == res.N_feasible
+    for a, b in zip(rows, rows[1:]):
+        assert b.present == a.present - a.culled
+    assert rows[-1].present - rows[-1].culled == 1
+    assert sum(r.design_evaluations for r in rows) == res.design_evaluations
+    assert sum(r.workspace_evaluations for r in rows) == res.workspace_evaluations
+    assert res.evaluations < res.exhaustive_evaluations and res.ratio > 1
+    d = res.to_dict()
+    assert d["exhaustive_evaluations"] == res.N_feasible * res.M
+
+
+def test_nonfinite_and_unreachable_pairs_are_counted():
+    """Poses where D is infinite (singular J) or the arm cannot reach are counted, GII 0 there."""
+    study = _study(design={"axes": {"l1": {"values": [5.0, 2.0]}, "l2": {"values": [4.0]}}},
+                   workspace={"axes": {"x": {"values": [9.0, 3.0, 30.0]}, "y": {"value": 0.0}}})
+    e = exhaustive(Problem.from_study(study))
+    assert e.nonfinite >= 1 and e.unreachable >= 1
+    assert e.value == 0.0 and e.status == Status.OPTIMAL and "singular" in e.message
+    c = cull(study)
+    assert c.value == 0.0 and c.design_index == e.design_index
+
+
+def test_infeasible_space_is_a_status_not_an_exception():
+    """Constraints that exclude every design give status INFEASIBLE."""
+    study = _study(design={"axes": {"l1": {"values": [5.0]}, "l2": {"values": [4.0]}}, "constraints": ["l1 + l2 > 100"]})
+    for r in (cull(study), exhaustive(Problem.from_study(study))):
+        assert r.status == Status.INFEASIBLE and r.design_index == -1
+
+
+def test_state_is_at_most_nine_bytes_per_design():
+    """σ_min/σ_max bounds in float32 plus one alive byte."""
+    solver = CullingSolver(Problem.from_study(_study()))
+    assert solver.state_bytes_per_design == 9.0
+    assert solver.ub.dtype == np.float32
