@@ -8,9 +8,9 @@ culling bounds (5.6)/(5.11), so nothing else is computed.
 * 3×3: the trigonometric closed form for the eigenvalues of GᵀG, with
   σ_min = |det G| / √(λ₁λ₂) so that σ_min keeps its relative accuracy.
 * general m×n, min(m, n) ≤ 8: the smaller Gram matrix is reduced to tridiagonal
-  form by Householder reflections, and its extreme eigenvalues are found by Newton
-  iterations on the LDLᵀ pivot recurrence started outside the Gershgorin bounds
-  (monotone convergence for a real-rooted characteristic polynomial), with a
+  form by Householder reflections, and its extreme eigenvalues are found by Laguerre
+  iterations on the characteristic polynomial's three-term recurrence, started outside
+  the Gershgorin bounds (monotone convergence for a real-rooted polynomial), with a
   Sturm-count bisection safeguard.
 
 Accuracy: relative 1e-12 or better for σ_max; σ_min from a Gram matrix has an
@@ -106,39 +106,143 @@ def _sturm_below(diag, off, k, x):
 
 
 @njit(**_OPTS)
-def _newton_extreme(diag, off, k, x, upper):
-    """Extreme eigenvalue by monotone Newton on log|det(T - xI)| from outside."""
-    for _ in range(200):
-        d = 1.0
-        dd = 0.0
-        g = 0.0
-        for i in range(k):
-            b2 = off[i - 1] * off[i - 1] if i > 0 else 0.0
-            if i == 0:
-                dn = diag[0] - x
-                ddn = -1.0
-            else:
-                dn = (diag[i] - x) - b2 / d
-                ddn = -1.0 + b2 * dd / (d * d)
-            if dn == 0.0:
-                return x
-            d = dn
-            dd = ddn
-            g += dd / d
-        if g == 0.0:
-            return x
-        step = 1.0 / g
-        xn = x - step
+def _laguerre_extreme(diag, off, k, x, upper):
+    """Extreme eigenvalue of the tridiagonal (diag, off) by Laguerre's method from outside.
+
+    p(λ) = det(T − λI), p' and p'' come from the three-term recurrence (no divisions).
+    For a real-rooted polynomial, Laguerre started above the largest (below the smallest)
+    root converges monotonically to it, cubically near a simple root, and in one step for
+    a cluster (p ≈ (λ − c)ᵏ), so near-isotropic matrices are cheap. Returns (λ, converged).
+    """
+    n = float(k)
+    for _ in range(60):
+        p0 = 1.0
+        p1 = diag[0] - x
+        d0 = 0.0
+        d1 = -1.0
+        e0 = 0.0
+        e1 = 0.0
+        for i in range(1, k):
+            b2 = off[i - 1] * off[i - 1]
+            t = diag[i] - x
+            p2 = t * p1 - b2 * p0
+            d2 = t * d1 - p1 - b2 * d0
+            e2 = t * e1 - 2.0 * d1 - b2 * e0
+            p0 = p1
+            p1 = p2
+            d0 = d1
+            d1 = d2
+            e0 = e1
+            e1 = e2
+        if p1 == 0.0:
+            return x, True
+        G = d1 / p1  # Σ 1/(x − λᵢ): > 0 above every root, < 0 below every root
+        if (upper and not G > 0.0) or (not upper and not G < 0.0):
+            return x, True  # rounding put x on (or just past) the root: stop here
+        H = G * G - e1 / p1
+        disc = (n - 1.0) * (n * H - G * G)
+        sq = math.sqrt(disc) if disc > 0.0 else 0.0
+        den = G + sq if upper else G - sq
+        if den == 0.0:
+            return x, True
+        xn = x - n / den
         if upper:
             if not xn < x:
-                return x
-        else:
-            if not xn > x:
-                return x
-        if abs(step) <= 4e-16 * max(abs(xn), 1e-300):
-            return xn
+                return x, True
+        elif not xn > x:
+            return x, True
+        if abs(xn - x) <= 1e-15 * abs(xn):
+            return xn, True
         x = xn
-    return x
+    return x, False
+
+
+@njit(**_OPTS)
+def _laguerre_both(diag, off, k, lo, hi):
+    """Both extreme eigenvalues by two interleaved Laguerre chains (see :func:`_laguerre_extreme`).
+
+    The two chains are independent, so running them in one loop lets the CPU overlap
+    their latency-bound recurrences. Returns (λ_min, λ_max, converged).
+    """
+    n = float(k)
+    xl = lo
+    xh = hi
+    dl = False
+    dh = False
+    for _ in range(60):
+        p0 = 1.0
+        p1 = diag[0] - xl
+        d0 = 0.0
+        d1 = -1.0
+        e0 = 0.0
+        e1 = 0.0
+        q0 = 1.0
+        q1 = diag[0] - xh
+        f0 = 0.0
+        f1 = -1.0
+        g0 = 0.0
+        g1 = 0.0
+        for i in range(1, k):
+            b2 = off[i - 1] * off[i - 1]
+            t = diag[i] - xl
+            u = diag[i] - xh
+            p2 = t * p1 - b2 * p0
+            d2 = t * d1 - p1 - b2 * d0
+            e2 = t * e1 - 2.0 * d1 - b2 * e0
+            q2 = u * q1 - b2 * q0
+            f2 = u * f1 - q1 - b2 * f0
+            g2 = u * g1 - 2.0 * f1 - b2 * g0
+            p0 = p1
+            p1 = p2
+            d0 = d1
+            d1 = d2
+            e0 = e1
+            e1 = e2
+            q0 = q1
+            q1 = q2
+            f0 = f1
+            f1 = f2
+            g0 = g1
+            g1 = g2
+        if not dl:
+            if p1 == 0.0:
+                dl = True
+            else:
+                G = d1 / p1
+                if not G < 0.0:
+                    dl = True
+                else:
+                    H = G * G - e1 / p1
+                    disc = (n - 1.0) * (n * H - G * G)
+                    den = G - (math.sqrt(disc) if disc > 0.0 else 0.0)
+                    xn = xl - n / den
+                    if not xn > xl:
+                        dl = True
+                    else:
+                        if xn - xl <= 1e-15 * abs(xn):
+                            dl = True
+                        xl = xn
+        if not dh:
+            if q1 == 0.0:
+                dh = True
+            else:
+                G = f1 / q1
+                if not G > 0.0:
+                    dh = True
+                else:
+                    H = G * G - g1 / q1
+                    disc = (n - 1.0) * (n * H - G * G)
+                    den = G + (math.sqrt(disc) if disc > 0.0 else 0.0)
+                    xn = xh - n / den
+                    if not xn < xh:
+                        dh = True
+                    else:
+                        if xh - xn <= 1e-15 * abs(xn):
+                            dh = True
+                        xh = xn
+        if dl and dh:
+            return xl, xh, True
+    return xl, xh, False
 
 
 @njit(**_OPTS)
@@ -187,10 +291,10 @@ def sv_general(G, m, n, A, diag, off) -> tuple[float, float]:
         if i < k - 1:
             r += abs(off[i])
         hi = max(hi, diag[i] + r)
-    hi = hi * (1.0 + 1e-12) + 1e-300
-    lmax = _newton_extreme(diag, off, k, hi, True)
-    if _sturm_below(diag, off, k, lmax * (1.0 - 1e-9)) < k - 1:
-        # safeguard: bisection on the Sturm count (should not happen)
+    hi = min(hi, 1.0) * (1.0 + 1e-12) + 1e-300  # trace(A) = 1 bounds λ_max too
+    lmin, lmax, conv = _laguerre_both(diag, off, k, lo, hi)
+    if not conv:
+        # safeguard (not expected): bisection on the Sturm count
         a = 0.0
         b = hi
         for _ in range(100):
@@ -200,70 +304,71 @@ def sv_general(G, m, n, A, diag, off) -> tuple[float, float]:
             else:
                 a = c
         lmax = b
-    lmin = _newton_extreme(diag, off, k, lo, False)
+    if not conv:
+        a = 0.0
+        b = lmax
+        for _ in range(100):
+            c = 0.5 * (a + b)
+            if _sturm_below(diag, off, k, c) >= 1:
+                b = c
+            else:
+                a = c
+        lmin = a
     if lmin < 0.0:
         lmin = 0.0
     return math.sqrt(lmin * scale), math.sqrt(lmax * scale)
 
 
 @njit(**_OPTS)
-def sv_3x3(G, A, diag, off) -> tuple[float, float]:
-    """Extreme singular values of a 3×3 matrix (trigonometric closed form).
+def sv_3x3(g00, g01, g02, g10, g11, g12, g20, g21, g22) -> tuple[float, float, bool]:
+    """Extreme singular values of a 3×3 matrix by the trigonometric closed form.
 
-    Near a repeated eigenvalue of GᵀG (|r| → 1) acos loses half the digits, so those
-    matrices — the near-isotropic designs the GII favours — take the general path.
+    Returns (σ_min, σ_max, ok). ok is False near a repeated eigenvalue of GᵀG (|r| → 1,
+    where acos loses half the digits: the near-isotropic designs the GII favours) and
+    for magnitudes that could under/overflow; callers then take the general path.
+    σ_min = |det G| / √(λ₁λ₂), accurate also when G is near singular.
     """
-    a00 = G[0, 0] * G[0, 0] + G[1, 0] * G[1, 0] + G[2, 0] * G[2, 0]
-    a11 = G[0, 1] * G[0, 1] + G[1, 1] * G[1, 1] + G[2, 1] * G[2, 1]
-    a22 = G[0, 2] * G[0, 2] + G[1, 2] * G[1, 2] + G[2, 2] * G[2, 2]
-    a01 = G[0, 0] * G[0, 1] + G[1, 0] * G[1, 1] + G[2, 0] * G[2, 1]
-    a02 = G[0, 0] * G[0, 2] + G[1, 0] * G[1, 2] + G[2, 0] * G[2, 2]
-    a12 = G[0, 1] * G[0, 2] + G[1, 1] * G[1, 2] + G[2, 1] * G[2, 2]
-    det = (
-        G[0, 0] * (G[1, 1] * G[2, 2] - G[1, 2] * G[2, 1])
-        - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
-        + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
-    )
+    a00 = g00 * g00 + g10 * g10 + g20 * g20
+    a11 = g01 * g01 + g11 * g11 + g21 * g21
+    a22 = g02 * g02 + g12 * g12 + g22 * g22
+    a01 = g00 * g01 + g10 * g11 + g20 * g21
+    a02 = g00 * g02 + g10 * g12 + g20 * g22
+    a12 = g01 * g02 + g11 * g12 + g21 * g22
     q = (a00 + a11 + a22) / 3.0
-    if q == 0.0:
-        return 0.0, 0.0
+    if not (q > 1e-60 and q < 1e60):
+        return 0.0, 0.0, False
+    det = g00 * (g11 * g22 - g12 * g21) - g01 * (g10 * g22 - g12 * g20) + g02 * (g10 * g21 - g11 * g20)
     b00 = a00 - q
     b11 = a11 - q
     b22 = a22 - q
     p2 = (b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0
     if p2 <= 1e-30 * q * q:
         s = math.sqrt(q)
-        return s, s
+        return s, s, True
     p = math.sqrt(p2)
-    detb = (
-        b00 * (b11 * b22 - a12 * a12)
-        - a01 * (a01 * b22 - a12 * a02)
-        + a02 * (a01 * a12 - b11 * a02)
-    )
+    detb = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
     r = detb / (2.0 * p2 * p)
     if abs(r) > 1.0 - 1e-5:
-        return sv_general(G, 3, 3, A, diag, off)
-    phi = math.acos(r) / 3.0
-    l1 = q + 2.0 * p * math.cos(phi)
-    l3 = q + 2.0 * p * math.cos(phi + 2.0943951023931957)
+        return 0.0, 0.0, False
+    c = math.cos(math.acos(r) / 3.0)  # φ ∈ [0, π/3]
+    sn = math.sqrt(max(0.0, 1.0 - c * c))
+    l1 = q + 2.0 * p * c
+    l3 = q - p * (c + 1.7320508075688772 * sn)  # 2p cos(φ + 2π/3)
     l2 = 3.0 * q - l1 - l3
     smax = math.sqrt(l1)
     if l2 <= 0.0:
-        return 0.0, smax
+        return 0.0, smax, True
+    # σ_min = |det G| / √(λ₁λ₂) keeps relative accuracy when G is near singular
     smin = abs(det) / math.sqrt(l1 * l2)
     s2 = math.sqrt(l2)
     if smin > s2:
         smin = s2
-    return smin, smax
+    return smin, smax, True
 
 
 @njit(**_OPTS)
-def extreme_sv(G, m, n, A, diag, off) -> tuple[float, float]:
-    """Dispatch to the 2×2, 3×3 or general kernel for the leading m×n block of G.
-
-    Matrices with entries far from 1 in magnitude are rescaled first (rare), so that
-    squares and cubes in the closed forms neither underflow nor overflow.
-    """
+def _scaled_general(G, m, n, A, diag, off) -> tuple[float, float]:
+    """General path after dividing by the largest |entry| (safe for any magnitude)."""
     mx = 0.0
     for i in range(m):
         for j in range(n):
@@ -272,22 +377,31 @@ def extreme_sv(G, m, n, A, diag, off) -> tuple[float, float]:
                 mx = a
     if mx == 0.0:
         return 0.0, 0.0
-    if mx < 1e-60 or mx > 1e60:
-        H = np.empty((m, n))
-        for i in range(m):
-            for j in range(n):
-                H[i, j] = G[i, j] / mx
-        s0, s1 = _extreme_sv(H, m, n, A, diag, off)
-        return s0 * mx, s1 * mx
-    return _extreme_sv(G, m, n, A, diag, off)
+    H = np.empty((m, n))
+    for i in range(m):
+        for j in range(n):
+            H[i, j] = G[i, j] / mx
+    s0, s1 = sv_general(H, m, n, A, diag, off)
+    return s0 * mx, s1 * mx
 
 
 @njit(**_OPTS)
-def _extreme_sv(G, m, n, A, diag, off) -> tuple[float, float]:
+def extreme_sv(G, m, n, A, diag, off) -> tuple[float, float]:
+    """σ_min, σ_max of the leading m×n block of G (finite entries assumed).
+
+    2×2 and 3×3 use closed forms; anything they cannot do to full accuracy (repeated
+    singular values in 3×3, extreme magnitudes) falls back to the general path.
+    """
     if m == 2 and n == 2:
-        return sv_2x2(G[0, 0], G[0, 1], G[1, 0], G[1, 1])
+        s0, s1 = sv_2x2(G[0, 0], G[0, 1], G[1, 0], G[1, 1])
+        if s1 > 1e-150 and s1 < 1e150:
+            return s0, s1
+        return _scaled_general(G, 2, 2, A, diag, off)
     if m == 3 and n == 3:
-        return sv_3x3(G, A, diag, off)
+        s0, s1, ok = sv_3x3(G[0, 0], G[0, 1], G[0, 2], G[1, 0], G[1, 1], G[1, 2], G[2, 0], G[2, 1], G[2, 2])
+        if ok:
+            return s0, s1
+        return _scaled_general(G, 3, 3, A, diag, off)
     if m == 1 or n == 1:
         s = 0.0
         for i in range(m):
@@ -295,13 +409,20 @@ def _extreme_sv(G, m, n, A, diag, off) -> tuple[float, float]:
                 s += G[i, j] * G[i, j]
         s = math.sqrt(s)
         return s, s
-    return sv_general(G, m, n, A, diag, off)
+    mx = 0.0
+    for i in range(m):
+        for j in range(n):
+            a = abs(G[i, j])
+            if a > mx:
+                mx = a
+    if mx > 1e-60 and mx < 1e60:
+        return sv_general(G, m, n, A, diag, off)
+    return _scaled_general(G, m, n, A, diag, off)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def batch_extreme_sv(Gs, out_min, out_max):
-    """σ_min, σ_max of each (m, n) matrix of Gs (B, m, n), in parallel."""
-
+    """σ_min, σ_max of each (m, n) matrix of Gs (B, m, n), in parallel; NaN/inf → (0, inf)."""
     B, m, n = Gs.shape
     nchunk = max(1, min(B, 256))
     per = (B + nchunk - 1) // nchunk
@@ -309,16 +430,42 @@ def batch_extreme_sv(Gs, out_min, out_max):
         A = np.empty((MAX_DIM, MAX_DIM))
         diag = np.empty(MAX_DIM)
         off = np.empty(MAX_DIM)
-        for b in range(c * per, min(B, (c + 1) * per)):
-            G = Gs[b]
-            ok = True
-            for i in range(m):
-                for j in range(n):
-                    if not np.isfinite(G[i, j]):
-                        ok = False
-            if ok:
-                s0, s1 = extreme_sv(G, m, n, A, diag, off)
-            else:
-                s0, s1 = 0.0, math.inf
-            out_min[b] = s0
-            out_max[b] = s1
+        lo = c * per
+        hi = min(B, (c + 1) * per)
+        if m == 2 and n == 2:
+            for b in range(lo, hi):
+                a0 = Gs[b, 0, 0]
+                a1 = Gs[b, 0, 1]
+                a2 = Gs[b, 1, 0]
+                a3 = Gs[b, 1, 1]
+                if np.isfinite(a0 + a1 + a2 + a3):
+                    s0, s1 = sv_2x2(a0, a1, a2, a3)
+                    if not (s1 > 1e-150 and s1 < 1e150):
+                        s0, s1 = _scaled_general(Gs[b], 2, 2, A, diag, off)
+                else:
+                    s0, s1 = _nonfinite(Gs[b], 2, 2, A, diag, off)
+                out_min[b] = s0
+                out_max[b] = s1
+        else:
+            for b in range(lo, hi):
+                G = Gs[b]
+                t = 0.0
+                for i in range(m):
+                    for j in range(n):
+                        t += G[i, j]
+                if np.isfinite(t):
+                    s0, s1 = extreme_sv(G, m, n, A, diag, off)
+                else:
+                    s0, s1 = _nonfinite(G, m, n, A, diag, off)
+                out_min[b] = s0
+                out_max[b] = s1
+
+
+@njit(**_OPTS)
+def _nonfinite(G, m, n, A, diag, off) -> tuple[float, float]:
+    """A sum that is not finite: NaN/inf entries give (0, inf); else the sum merely overflowed."""
+    for i in range(m):
+        for j in range(n):
+            if not np.isfinite(G[i, j]):
+                return 0.0, math.inf
+    return _scaled_general(G, m, n, A, diag, off)

@@ -22,7 +22,7 @@ from isocull.study import Problem, load_study
 
 __all__ = ["bench_kernels", "bench_studies", "run_bench"]
 
-_SIZES = {"2x2": (2, 2, 400_000), "3x3": (3, 3, 400_000), "6x6": (6, 6, 100_000)}
+_SIZES = {"2x2": (2, 2, 1_000_000), "3x3": (3, 3, 500_000), "6x6": (6, 6, 200_000)}
 
 
 def _best_rate(fn: Callable[[], None], count: int, repeats: int) -> float:
@@ -34,7 +34,9 @@ def _best_rate(fn: Callable[[], None], count: int, repeats: int) -> float:
     return count / best
 
 
-def bench_kernels(repeats: int = 5, scale: float = 1.0) -> list[dict[str, Any]]:
+def bench_kernels(repeats: int = 15, scale: float = 1.0) -> list[dict[str, Any]]:
+    """Best-of-``repeats`` rates (this shared 2-core machine is noisy; the best run is the
+    least disturbed one). numpy gets a third as many repeats: each of its runs is long."""
     rng = np.random.default_rng(0)
     rows = []
     for name, (m, n, B) in _SIZES.items():
@@ -46,7 +48,7 @@ def bench_kernels(repeats: int = 5, scale: float = 1.0) -> list[dict[str, Any]]:
         ours = _best_rate(lambda: batch_extreme_sv(G, smin, smax), B, repeats)
         ref = np.linalg.svd(G, compute_uv=False)
         err = float(max(np.max(np.abs(smax / ref[:, 0] - 1)), np.median(np.abs(smin / ref[:, -1] - 1))))
-        theirs = _best_rate(lambda: np.linalg.svd(G, compute_uv=False), B, max(2, repeats // 2))
+        theirs = _best_rate(lambda: np.linalg.svd(G, compute_uv=False), B, max(2, repeats // 3))
         rows.append({"matrix": name, "isocull_per_s": ours, "numpy_per_s": theirs, "ratio": ours / theirs,
                      "max_rel_err_sigma_max_or_median_sigma_min": err})
     return rows
@@ -88,6 +90,6 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         threads = None
     return {
         "machine": {"cpus": os.cpu_count(), "numba_threads": threads, "numpy": np.__version__},
-        "kernels": bench_kernels(repeats=2 if quick else 5, scale=0.1 if quick else 1.0),
+        "kernels": bench_kernels(repeats=2 if quick else 15, scale=0.05 if quick else 1.0),
         "studies": bench_studies(("table-4.1-row1", "fig-5.2") if quick else ("rr-mass-fine", "table-4.1-row1", "fig-5.2")),
     }

@@ -1,0 +1,5 @@
+"""``python -m isocull`` is the ``isocull`` command."""
+
+from isocull.cli import entry
+
+entry()
