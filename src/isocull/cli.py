@@ -53,6 +53,12 @@ def _parser() -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="run the Table 4.1 study by culling and by exhaustive search")
     d.add_argument("--json", action="store_true")
     sub.add_parser("robots", help="list the registered robots and their matrices")
+    cf = sub.add_parser("coarse-fine", help="chapter 9 dual-stage analysis: limits, figures 9.5/9.6, time simulation")
+    cf.add_argument("--json", action="store_true")
+    cf.add_argument("--plots", metavar="DIR", help="write fig-9.5.png, fig-9.6.png and coarse-fine-time.png here")
+    cf.add_argument("--B-f", dest="B_f", type=float, default=0.1, help="fine-stage damping (N·s/m; not in Table 9.1)")
+    cf.add_argument("--small", type=float, default=5.0, help="small hand force (N)")
+    cf.add_argument("--large", type=float, default=120.0, help="large hand force (N)")
     return p
 
 
@@ -174,6 +180,57 @@ def _demo(args, out: Console) -> int:
     return 0 if same else 1
 
 
+def _coarse_fine(args, out: Console) -> int:
+    from isocull.coarse_fine import CoarseFine, limit_checks, monotonicity, simulate_hybrid
+
+    dev = CoarseFine.maglev(B_f=args.B_f)
+    limits = limit_checks(dev)
+    mono = monotonicity(dev)
+    sim = simulate_hybrid(dev, small=args.small, large=args.large)
+    lin = simulate_hybrid(dev, small=args.small, large=args.large, linear=True)
+    report = {
+        "parameters": {"F_f_N": dev.fine.force, "M_f_kg": dev.fine.mass, "B_f_Ns_per_m": dev.fine.damping,
+                       "F_c_N": dev.coarse.force, "M_c_kg": dev.coarse.mass, "B_c_Ns_per_m": dev.coarse.damping},
+        "limits": limits,
+        "monotonicity": {k: mono[k] for k in ("F_monotone", "Z_monotone", "max_F_over_F_c")}
+        | {"K_t_range": [mono["K_t"][0], mono["K_t"][-1]]},
+        "time_simulation": {
+            "peak_flotor_travel_mm": 1e3 * sim.peak_travel,
+            "travel_limit_mm": 1e3 * sim.travel_limit,
+            "inside_travel": bool(sim.peak_travel < sim.travel_limit),
+            "phases": sim.phases,
+            "linear_coupling_peak_travel_mm": 1e3 * lin.peak_travel,
+        },
+    }
+    if args.plots:
+        from isocull.plots import coarse_fine_figures
+
+        report["plots"] = coarse_fine_figures(dev, sim, args.plots)
+    ok = all(r["holds"] for r in limits) and mono["F_monotone"] and mono["Z_monotone"] and report["time_simulation"]["inside_travel"]
+    if args.json:
+        print(json.dumps(json_safe(report)))
+        return 0 if ok else 1
+    t = Table(title="chapter 9 limits (1 Hz – 1 kHz)")
+    for h in ("eq.", "device", "limit", "quantity", "max rel. error", "tolerance", "holds"):
+        t.add_column(h)
+    for r in limits:
+        t.add_row(r["equation"], r["device"], r["limit"], r["quantity"], f"{r['max_rel_error']:.2e}",
+                  f"{r['tolerance']:.1e}", "yes" if r["holds"] else "NO")
+    out.print(t)
+    out.print(f"band-mean |F_e|, |Z_e| rise monotonically with K_t: {mono['F_monotone']}, {mono['Z_monotone']}; "
+              f"largest |F_e|/F_c at the coupling resonance: {mono['max_F_over_F_c']:.2f}")
+    ts = report["time_simulation"]
+    out.print(f"time simulation: peak flotor travel {ts['peak_flotor_travel_mm']:.2f} mm (limit 4.5 mm); "
+              f"a linear coupling would travel {ts['linear_coupling_peak_travel_mm']:.0f} mm")
+    for p in sim.phases:
+        out.print(f"  {p['phase']}: hand {p['hand_force_N']:.0f} N → fine {p['fine_actuator_force_N']:.1f} N "
+                  f"({100 * p['fine_share']:.0f} %), coupling/coarse {p['coupling_force_N']:.1f} N ({100 * p['coarse_share']:.0f} %), "
+                  f"peak travel {p['peak_flotor_travel_mm']:.2f} mm")
+    for p in report.get("plots", []):
+        out.print(f"wrote {p}")
+    return 0 if ok else 1
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code."""
     out = Console()
@@ -199,6 +256,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         if args.cmd == "demo":
             return _demo(args, out)
+        if args.cmd == "coarse-fine":
+            return _coarse_fine(args, out)
         if args.cmd == "robots":
             from isocull.robots import get_robot, known_robots
 

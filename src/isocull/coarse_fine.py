@@ -263,8 +263,8 @@ class TimeSimulation:
 
 
 def simulate_hybrid(dev: CoarseFine | None = None, foam: Foam | None = None, *, small: float = 5.0,
-                    large: float = 120.0, k_env: float = 2000.0, b_env: float = 20.0,
-                    duration: float = 3.0, linear: bool = False) -> TimeSimulation:
+                    large: float = 120.0, k_env: float = 2000.0, duration: float = 4.0,
+                    linear: bool = False) -> TimeSimulation:
     """1-DOF hybrid device rendering a virtual spring (k_env, b_env) to a hand that pushes
     with ``small`` N for 1 s, rests, then pushes with ``large`` N.
 
@@ -273,8 +273,9 @@ def simulate_hybrid(dev: CoarseFine | None = None, foam: Foam | None = None, *, 
         M_f ẍ_f = F_h + F_fine − F_t − B_f ẋ_f
         M_c ẍ_c = F_coarse + F_t − B_c ẋ_c,     F_t = foam(x_f − x_c, ẋ_f − ẋ_c)
 
-    Both stages render the same spring on their own position; each actuator saturates at
-    its stage's maximum force. Integrated by scipy's implicit Radau method (the foam is stiff).
+    Both stages render the same spring on their own position, each with the damping gain
+    that makes its own mass critically damped; each actuator saturates at its stage's
+    maximum force. The hand force ramps on and off over 0.2 s. Integrated by scipy's implicit Radau method (the foam is stiff).
     ``linear=True`` replaces the foam by a linear spring of the same centre stiffness k₀ and
     damping, for comparison (it lets the flotor run far past its travel).
     """
@@ -286,7 +287,9 @@ def simulate_hybrid(dev: CoarseFine | None = None, foam: Foam | None = None, *, 
         raise StudyError("mass", (dev.fine.mass, dev.coarse.mass), "the time simulation needs positive masses")
     Mf, Bf, Ffm = dev.fine.mass, dev.fine.damping, dev.fine.force
     Mc, Bc, Fcm = dev.coarse.mass, dev.coarse.damping, dev.coarse.force
-    ramp = 0.05
+    ramp = 0.2
+    b_f = 2.0 * math.sqrt(k_env * Mf)
+    b_c = max(0.0, 2.0 * math.sqrt(k_env * Mc) - Bc)
 
     def hand(t: float) -> float:
         def pulse(t0: float, t1: float, F: float) -> float:
@@ -298,12 +301,12 @@ def simulate_hybrid(dev: CoarseFine | None = None, foam: Foam | None = None, *, 
                 return F * (1.0 - (t - t1) / ramp)
             return F
 
-        return pulse(0.1, 1.0, small) + pulse(1.6, 2.6, large)
+        return pulse(0.1, 1.2, small) + pulse(1.8, 2.9, large)
 
     def forces(t: float, y: NDArray) -> tuple[float, float, float, float]:
         xf, vf, xc, vc = y
-        ff = float(np.clip(-k_env * xf - b_env * vf, -Ffm, Ffm))
-        fc = float(np.clip(-k_env * xc - b_env * vc, -Fcm, Fcm))
+        ff = float(np.clip(-k_env * xf - b_f * vf, -Ffm, Ffm))
+        fc = float(np.clip(-k_env * xc - b_c * vc, -Fcm, Fcm))
         ft = foam.k0 * (xf - xc) + foam.damping * (vf - vc) if linear else foam.force(xf - xc, vf - vc)
         return hand(t), ff, fc, ft
 
@@ -319,9 +322,9 @@ def simulate_hybrid(dev: CoarseFine | None = None, foam: Foam | None = None, *, 
     F = np.array([forces(t, y) for t, y in zip(sol.t, sol.y.T)])
     res = TimeSimulation(sol.t, F[:, 0], sol.y[0], sol.y[2], sol.y[0] - sol.y[2], F[:, 1], F[:, 3], F[:, 2])
     phases = []
-    for name, t0, t1, Fh in (("small push", 0.1, 1.0 + ramp, small), ("large push", 1.6, 2.6 + ramp, large)):
-        m = (res.t >= t0) & (res.t <= t1)
-        steady = (res.t >= t1 - 0.2) & (res.t <= t1 - ramp)
+    for name, t0, t1, t_end, Fh in (("small push", 0.1, 1.2, 1.75, small), ("large push", 1.8, 2.9, duration, large)):
+        m = (res.t >= t0) & (res.t <= t_end)  # the push, its release and the settling after
+        steady = (res.t >= t1 - 0.3) & (res.t <= t1)
         ff = float(np.mean(-res.f_fine[steady]))
         ft = float(np.mean(res.f_coupling[steady]))
         phases.append({
