@@ -446,6 +446,25 @@ def batch_extreme_sv(Gs, out_min, out_max):
                     s0, s1 = _nonfinite(Gs[b], 2, 2, A, diag, off)
                 out_min[b] = s0
                 out_max[b] = s1
+        elif m == 3 and n == 3:
+            for b in range(lo, hi):
+                g00 = Gs[b, 0, 0]
+                g01 = Gs[b, 0, 1]
+                g02 = Gs[b, 0, 2]
+                g10 = Gs[b, 1, 0]
+                g11 = Gs[b, 1, 1]
+                g12 = Gs[b, 1, 2]
+                g20 = Gs[b, 2, 0]
+                g21 = Gs[b, 2, 1]
+                g22 = Gs[b, 2, 2]
+                if np.isfinite(g00 + g01 + g02 + g10 + g11 + g12 + g20 + g21 + g22):
+                    s0, s1, ok = sv_3x3(g00, g01, g02, g10, g11, g12, g20, g21, g22)
+                    if not ok:
+                        s0, s1 = _scaled_general(Gs[b], 3, 3, A, diag, off)
+                else:
+                    s0, s1 = _nonfinite(Gs[b], 3, 3, A, diag, off)
+                out_min[b] = s0
+                out_max[b] = s1
         else:
             for b in range(lo, hi):
                 G = Gs[b]

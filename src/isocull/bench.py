@@ -13,6 +13,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numba
 import numpy as np
 
 from isocull._svd import batch_extreme_sv
@@ -34,9 +35,13 @@ def _best_rate(fn: Callable[[], None], count: int, repeats: int) -> float:
     return count / best
 
 
-def bench_kernels(repeats: int = 15, scale: float = 1.0) -> list[dict[str, Any]]:
-    """Best-of-``repeats`` rates (this shared 2-core machine is noisy; the best run is the
-    least disturbed one). numpy gets a third as many repeats: each of its runs is long."""
+def bench_kernels(repeats: int = 30, scale: float = 1.0) -> list[dict[str, Any]]:
+    """Best-of-``repeats`` rates on all cores, and on one core (``*_1thread``).
+
+    The shared 2-core machines here lose their second core to other tenants for seconds at
+    a time, so the all-core rate is the best of many runs spread over several seconds, and
+    the one-core rate (numpy's batched SVD is single-threaded) is reported beside it.
+    """
     rng = np.random.default_rng(0)
     rows = []
     for name, (m, n, B) in _SIZES.items():
@@ -46,10 +51,17 @@ def bench_kernels(repeats: int = 15, scale: float = 1.0) -> list[dict[str, Any]]
         smax = np.empty(B)
         batch_extreme_sv(G[:10], smin[:10], smax[:10])  # compile / load from cache
         ours = _best_rate(lambda: batch_extreme_sv(G, smin, smax), B, repeats)
+        threads = numba.get_num_threads()
+        numba.set_num_threads(1)
+        try:
+            ours1 = _best_rate(lambda: batch_extreme_sv(G, smin, smax), B, max(2, repeats // 3))
+        finally:
+            numba.set_num_threads(threads)
         ref = np.linalg.svd(G, compute_uv=False)
         err = float(max(np.max(np.abs(smax / ref[:, 0] - 1)), np.median(np.abs(smin / ref[:, -1] - 1))))
         theirs = _best_rate(lambda: np.linalg.svd(G, compute_uv=False), B, max(2, repeats // 3))
         rows.append({"matrix": name, "isocull_per_s": ours, "numpy_per_s": theirs, "ratio": ours / theirs,
+                     "isocull_per_s_1thread": ours1, "ratio_1thread": ours1 / theirs, "threads": threads,
                      "max_rel_err_sigma_max_or_median_sigma_min": err})
     return rows
 
@@ -82,14 +94,9 @@ def bench_studies(ids: tuple[str, ...] = ("rr-mass-fine", "table-4.1-row1", "fig
 
 def run_bench(quick: bool = False) -> dict[str, Any]:
     """Everything ``isocull bench --json`` prints."""
-    try:
-        import numba
-
-        threads = numba.get_num_threads()
-    except Exception:  # pragma: no cover
-        threads = None
+    threads = numba.get_num_threads()
     return {
         "machine": {"cpus": os.cpu_count(), "numba_threads": threads, "numpy": np.__version__},
-        "kernels": bench_kernels(repeats=2 if quick else 15, scale=0.05 if quick else 1.0),
+        "kernels": bench_kernels(repeats=2 if quick else 30, scale=0.05 if quick else 1.0),
         "studies": bench_studies(("table-4.1-row1", "fig-5.2") if quick else ("rr-mass-fine", "table-4.1-row1", "fig-5.2")),
     }
