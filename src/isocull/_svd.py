@@ -106,61 +106,14 @@ def _sturm_below(diag, off, k, x):
 
 
 @njit(**_OPTS)
-def _laguerre_extreme(diag, off, k, x, upper):
-    """Extreme eigenvalue of the tridiagonal (diag, off) by Laguerre's method from outside.
+def _laguerre_both(diag, off, k, lo, hi):
+    """Both extreme eigenvalues of the tridiagonal (diag, off) by Laguerre's method.
 
     p(λ) = det(T − λI), p' and p'' come from the three-term recurrence (no divisions).
     For a real-rooted polynomial, Laguerre started above the largest (below the smallest)
     root converges monotonically to it, cubically near a simple root, and in one step for
-    a cluster (p ≈ (λ − c)ᵏ), so near-isotropic matrices are cheap. Returns (λ, converged).
-    """
-    n = float(k)
-    for _ in range(60):
-        p0 = 1.0
-        p1 = diag[0] - x
-        d0 = 0.0
-        d1 = -1.0
-        e0 = 0.0
-        e1 = 0.0
-        for i in range(1, k):
-            b2 = off[i - 1] * off[i - 1]
-            t = diag[i] - x
-            p2 = t * p1 - b2 * p0
-            d2 = t * d1 - p1 - b2 * d0
-            e2 = t * e1 - 2.0 * d1 - b2 * e0
-            p0 = p1
-            p1 = p2
-            d0 = d1
-            d1 = d2
-            e0 = e1
-            e1 = e2
-        if p1 == 0.0:
-            return x, True
-        G = d1 / p1  # Σ 1/(x − λᵢ): > 0 above every root, < 0 below every root
-        if (upper and not G > 0.0) or (not upper and not G < 0.0):
-            return x, True  # rounding put x on (or just past) the root: stop here
-        H = G * G - e1 / p1
-        disc = (n - 1.0) * (n * H - G * G)
-        sq = math.sqrt(disc) if disc > 0.0 else 0.0
-        den = G + sq if upper else G - sq
-        if den == 0.0:
-            return x, True
-        xn = x - n / den
-        if upper:
-            if not xn < x:
-                return x, True
-        elif not xn > x:
-            return x, True
-        if abs(xn - x) <= 1e-15 * abs(xn):
-            return xn, True
-        x = xn
-    return x, False
-
-
-@njit(**_OPTS)
-def _laguerre_both(diag, off, k, lo, hi):
-    """Both extreme eigenvalues by two interleaved Laguerre chains (see :func:`_laguerre_extreme`).
-
+    a cluster (p ≈ (λ − c)ᵏ), so near-isotropic matrices are cheap. Rounding can put an
+    iterate on or just past the root; the sign of Σ 1/(x − λᵢ) detects it and stops.
     The two chains are independent, so running them in one loop lets the CPU overlap
     their latency-bound recurrences. Returns (λ_min, λ_max, converged).
     """
