@@ -73,6 +73,9 @@ def test_statistics_add_up_like_table_5_8():
     assert res.evaluations < res.exhaustive_evaluations and res.ratio > 1
     d = res.to_dict()
     assert d["exhaustive_evaluations"] == res.N_feasible * res.M
+    t = d["totals"]  # Table 5.9
+    assert t["minimum"]["design"] <= t["actual"]["design"] <= t["maximum"]["design"]
+    assert t["actual"]["total"] == res.evaluations
 
 
 def test_nonfinite_and_unreachable_pairs_are_counted():

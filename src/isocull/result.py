@@ -122,8 +122,25 @@ class Result:
         """Global search : culling effort, as Table 5.7."""
         return self.exhaustive_evaluations / self.evaluations if self.evaluations else float("nan")
 
+    def totals(self) -> dict[str, dict[str, int]]:
+        """Table 5.9: minimum, maximum and actual design (parameter-space) evaluations.
+
+        The minimum is one evaluation per design in P₀ besides the first candidate; the
+        maximum evaluates every live design at both poses (one for minimax) in every loop.
+        """
+        per = 2 if self.index == "gii" else 1
+        lo = max(self.N_feasible - 1, 0)
+        hi = sum(per * max(r.present - 1, 0) for r in self.loops)
+        ws = self.workspace_evaluations
+        return {
+            "minimum": {"design": lo, "workspace": ws, "total": lo + ws},
+            "maximum": {"design": hi, "workspace": ws, "total": hi + ws},
+            "actual": {"design": self.design_evaluations, "workspace": ws, "total": self.evaluations},
+        }
+
     def to_dict(self, timings: bool = True) -> dict[str, Any]:
         d = asdict(self)
+        d["totals"] = self.totals()
         d["status"] = self.status.value
         d["loops"] = [asdict(r) for r in self.loops]
         d["exhaustive_evaluations"] = self.exhaustive_evaluations
