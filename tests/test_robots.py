@@ -22,7 +22,7 @@ def test_registry_lists_known_names():
         get_robot("no-such-robot")
 
 
-@pytest.mark.parametrize("name", ["planar-elbow", "planar-rr", "synthetic"])
+@pytest.mark.parametrize("name", known_robots())
 def test_every_matrix_has_its_declared_shape(name):
     """Each matrix kernel fills exactly rows × cols finite entries at a reachable pose."""
     cls = get_robot(name)
@@ -85,3 +85,77 @@ def test_singular_configuration_gives_nonfinite_mass():
     """At the fully stretched arm J is singular, so D is not finite (the engine then counts it)."""
     D, dist = PlanarRR(l1=5, l2=4).matrix("mass", (9.0, 0.0))
     assert dist == 0.0 and not np.all(np.isfinite(D))
+
+
+def _fk_rrr(l, q):
+    a = np.cumsum(q)
+    return np.array([sum(l[i] * math.cos(a[i]) for i in range(3)), sum(l[i] * math.sin(a[i]) for i in range(3)), a[2]])
+
+
+def _fk_rpr(l1, q):
+    return np.array([q[1] * math.cos(q[0]) + l1 * math.cos(q[0] + q[2]),
+                     q[1] * math.sin(q[0]) + l1 * math.sin(q[0] + q[2]), q[0] + q[2]])
+
+
+def _fd(f, q, h=1e-6):
+    return np.stack([(f(q + h * e) - f(q - h * e)) / (2 * h) for e in np.eye(len(q))], 1)
+
+
+@pytest.mark.parametrize("elbow", [1.0, -1.0])
+def test_rrr_jacobian_and_ik(elbow):
+    """RRR (A.74): J = ∂(x, y, θ)/∂q by central differences; IK∘FK = identity on both branches."""
+    from isocull.robots import PlanarRRR
+    from isocull.robots.planar_rrr import ik_rrr
+
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        l = rng.uniform(0.5, 6, 3)
+        q = np.array([rng.uniform(-3, 3), elbow * rng.uniform(0.2, 2.9), rng.uniform(-3, 3)])
+        x = _fk_rrr(l, q)
+        dist, *qi = ik_rrr(*l, *x, elbow)
+        assert dist == 0.0
+        np.testing.assert_allclose(_fk_rrr(l, np.array(qi)), x, atol=1e-9)
+        J, _ = PlanarRRR(*l, elbow=elbow).matrix("jacobian", x)
+        np.testing.assert_allclose(J, _fd(lambda qq: _fk_rrr(l, qq), q), atol=1e-6)
+
+
+def test_rpr_jacobian_and_reach():
+    """RPR (A.75): J = ∂(x, y, θ)/∂(q1, q2, q3); a wrist at the base is singular (NaN)."""
+    from isocull.robots import PlanarRPR
+
+    rng = np.random.default_rng(6)
+    for _ in range(40):
+        l1 = rng.uniform(0, 5)
+        q = np.array([rng.uniform(-3, 3), rng.uniform(0.5, 10), rng.uniform(-3, 3)])
+        x = _fk_rpr(l1, q)
+        J, dist = PlanarRPR(l1).matrix("jacobian", x)
+        assert dist == 0.0
+        np.testing.assert_allclose(J, _fd(lambda qq: _fk_rpr(l1, qq), q), atol=1e-6)
+    J, _ = PlanarRPR(0.0).matrix("jacobian", (0.0, 0.0, 0.3))
+    assert not np.all(np.isfinite(J))
+
+
+def test_parallel_inverse_jacobian_and_mirror_symmetry():
+    """3-RPR (A.65–A.66): J = ∂q/∂(x, y, θ) of the leg lengths; mirroring swaps legs 2, 3 and θ0 → −θ0."""
+    from isocull.indices import extreme_singular_values
+    from isocull.robots import PlanarParallel
+
+    def legs(r, x):
+        out = []
+        for i in range(3):
+            phi = math.pi / 2 + i * 2 * math.pi / 3
+            o = r.__getattribute__(f"l{i + 1}") * np.array([math.cos(phi + math.radians(r.theta0)), math.sin(phi + math.radians(r.theta0))])
+            R = np.array([[math.cos(x[2]), -math.sin(x[2])], [math.sin(x[2]), math.cos(x[2])]])
+            out.append(np.linalg.norm(x[:2] - r.l4 * np.array([math.cos(phi), math.sin(phi)]) + R @ o))
+        return np.array(out)
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        r = PlanarParallel(*rng.uniform(1, 10, 3), 20.0, rng.uniform(-180, 180))
+        x = np.array([*rng.uniform(-5, 5, 2), rng.uniform(-0.5, 0.5)])
+        J, dist = r.matrix("jacobian", x)
+        assert dist == 0.0
+        np.testing.assert_allclose(J, _fd(lambda xx: legs(r, xx), x), atol=1e-6)
+        m = PlanarParallel(r.l1, r.l3, r.l2, 20.0, -r.theta0)
+        Jm, _ = m.matrix("jacobian", np.array([-x[0], x[1], -x[2]]))
+        np.testing.assert_allclose(extreme_singular_values(Jm), extreme_singular_values(J), rtol=1e-10)

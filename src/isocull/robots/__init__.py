@@ -10,9 +10,25 @@ from __future__ import annotations
 from isocull.errors import RobotNotFound
 from isocull.robots.base import MatrixSpec, Robot, RobotBase
 from isocull.robots.planar_elbow import PlanarElbow, margin_forearm
+from isocull.robots.planar_parallel import PlanarParallel
+from isocull.robots.planar_rpr import PlanarRPR
 from isocull.robots.planar_rr import PlanarRR
+from isocull.robots.planar_rrr import PlanarRRR
 
-__all__ = ["MatrixSpec", "PlanarElbow", "PlanarRR", "Robot", "RobotBase", "get_robot", "known_robots", "margin_forearm", "register"]
+__all__ = [
+    "MatrixSpec",
+    "PlanarElbow",
+    "PlanarParallel",
+    "PlanarRPR",
+    "PlanarRR",
+    "PlanarRRR",
+    "Robot",
+    "RobotBase",
+    "get_robot",
+    "known_robots",
+    "margin_forearm",
+    "register",
+]
 
 _REGISTRY: dict[str, type] = {}
 
@@ -40,3 +56,6 @@ def known_robots() -> list[str]:
 
 register(PlanarElbow)
 register(PlanarRR)
+register(PlanarRRR)
+register(PlanarRPR)
+register(PlanarParallel)
