@@ -79,6 +79,8 @@ def random_study(seed: int) -> dict:
         study["scaling"] = sc
     if rng.random() < 0.4:
         study["design"]["initial"] = {n: float(rng.uniform(0, 2)) for n in study["design"]["axes"]}
+    # warm start from a coarse sub-grid (§5.5) on a third of the problems
+    study["search"]["warm_start"] = int(np.random.default_rng(10_000 + seed).choice([1, 1, 2, 3]))
     return study
 
 
@@ -110,3 +112,4 @@ def test_problem_mix_covers_pathologies() -> None:
     assert sum(1 for s in studies if s.get("augmented")) > 30
     assert sum(1 for s in studies if s["design"].get("constraints")) > 50
     assert sum(1 for s in studies if "Q" in s["design"]["axes"]) > 30
+    assert sum(1 for s in studies if s["search"]["warm_start"] > 1) > 100

@@ -128,6 +128,7 @@ class CullingSolver:
             "nonfinite": 0,
             "design_evals": 0,
             "ws_evals": 0,
+            "warm_evals": 0,
             "wall_s": 0.0,
         }
         self._last_save = time.monotonic()
@@ -207,6 +208,14 @@ class CullingSolver:
                     s["phase"] = "done"
                     continue
                 init = p.initial if self.alive[p.initial] else s["first"]
+                if p.study.search.warm_start > 1:
+                    # §5.5: a good first guess from a coarse optimization; its cost is counted
+                    coarse = CullingSolver(Problem.from_study(p.study.coarse(p.study.search.warm_start))).run()
+                    s["warm_evals"] = int(coarse.evaluations)
+                    if coarse.design_index >= 0:
+                        guess = p.design.index_of(coarse.optimum)
+                        if self.alive[guess]:
+                            init = guess
                 s["cand"] = int(init)
                 s["phase"] = "workspace"
             elif s["phase"] == "workspace":
@@ -303,12 +312,13 @@ class CullingSolver:
             N=self.N,
             N_feasible=int(s["feasible"]),
             M=p.workspace.size,
-            evaluations=int(s["design_evals"] + s["ws_evals"]),
+            evaluations=int(s["design_evals"] + s["ws_evals"] + s.get("warm_evals", 0)),
             design_evaluations=int(s["design_evals"]),
             workspace_evaluations=int(s["ws_evals"]),
             unreachable=int(s["unreachable"]),
             nonfinite=int(s["nonfinite"]),
             loops=loops,
+            warm_start_evaluations=int(s.get("warm_evals", 0)),
             wall_s=float(s["wall_s"]),
             compile_s=compile_s,
         )

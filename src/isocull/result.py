@@ -82,7 +82,8 @@ class Result:
         sigma_min, sigma_max: min σ_min and max σ_max of the optimum (GII only).
         N, N_feasible, M: design-space size, designs meeting the constraints, poses.
         evaluations: pair evaluations spent; ``design_evaluations`` and
-            ``workspace_evaluations`` split it as Table 5.9.
+            ``workspace_evaluations`` split it as Table 5.9, plus
+            ``warm_start_evaluations`` of the coarse pre-run, if any (§5.5).
         exhaustive_evaluations: N_feasible × M, the global search's cost.
         unreachable, nonfinite: pair evaluations at unreachable poses and with
             non-finite matrices (treated as singular).
@@ -110,6 +111,7 @@ class Result:
     unreachable: int
     nonfinite: int
     loops: tuple[LoopRow, ...] = field(default_factory=tuple)
+    warm_start_evaluations: int = 0
     wall_s: float = 0.0
     compile_s: float = 0.0
 
@@ -135,7 +137,8 @@ class Result:
         return {
             "minimum": {"design": lo, "workspace": ws, "total": lo + ws},
             "maximum": {"design": hi, "workspace": ws, "total": hi + ws},
-            "actual": {"design": self.design_evaluations, "workspace": ws, "total": self.evaluations},
+            "actual": {"design": self.design_evaluations, "workspace": ws,
+                       "total": self.design_evaluations + ws},
         }
 
     def to_dict(self, timings: bool = True) -> dict[str, Any]:

@@ -100,6 +100,7 @@ class ScalingSpec(_Model):
 
 class SearchSpec(_Model):
     truncate: bool = True
+    warm_start: int = Field(default=1, ge=1, le=1000)
     block: int = Field(default=4096, ge=1, le=1 << 22)
     chunk: int = Field(default=1 << 22, ge=1)
 
@@ -117,6 +118,16 @@ class Study(_Model):
     workspace: WorkspaceSpec
     scaling: ScalingSpec = ScalingSpec()
     search: SearchSpec = SearchSpec()
+
+    def coarse(self, stride: int) -> "Study":
+        """The same study on every ``stride``-th value of each design axis (for a warm start)."""
+        d = self.model_dump()
+        for name, a in self.design.axes.items():
+            vals = (Axis.range(name, a.min, a.max, a.step).values if a.values is None else np.asarray(a.values))  # type: ignore[arg-type]
+            d["design"]["axes"][name] = {"values": [float(v) for v in vals[::stride]]}
+        d["design"]["initial"] = None
+        d["search"]["warm_start"] = 1
+        return parse_study(d)
 
     def fingerprint(self) -> str:
         """Hash of everything that determines the result (not the method's tuning)."""
