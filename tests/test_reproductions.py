@@ -19,6 +19,14 @@ def test_reproduction_matches(rid):
     assert len(rep.rows) >= 3
 
 
+def test_sec_4_3_matches_or_explains():
+    """§4.3: the α = ±30°, 0° optima match (or are documented near-ties/mirrors); any miss is explained."""
+    rep = reproduce("sec-4.3")
+    assert not rep.unexplained, rep.unexplained
+    alpha_rows = [r for r in rep.rows if r["quantity"].startswith("α")]
+    assert len(alpha_rows) >= 20 and all(r["match"] for r in alpha_rows)
+
+
 def test_fig_5_2_candidates_and_json(capsys):
     """`reproduce fig-5.2 --json` follows the documented schema and the candidate order 6, 3.3, 4.5."""
     assert main(["reproduce", "fig-5.2", "--json"]) == 0

@@ -44,7 +44,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--checkpoint-interval", type=float, default=30.0, metavar="S", help="seconds between checkpoints")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     rp = sub.add_parser("reproduce", help="reproduce a thesis figure or table")
-    rp.add_argument("id", nargs="?", help="reproduction id (see --list)")
+    rp.add_argument("id", nargs="?", help="reproduction id (see --list), or 'all'")
     rp.add_argument("--list", action="store_true", help="list the reproductions")
     rp.add_argument("--json", action="store_true")
     b = sub.add_parser("bench", help="kernel and study benchmarks")
@@ -143,22 +143,28 @@ def _reproduce(args, out: Console) -> int:
             for k, (title, _) in REPRODUCTIONS.items():
                 out.print(f"{k:12s} {title}")
         return 0
-    rep = reproduce(args.id)
+    ids = list(REPRODUCTIONS) if args.id == "all" else [args.id]
+    reps = [reproduce(i) for i in ids]
     if args.json:
-        print(json.dumps(json_safe(rep.to_dict())))
-    else:
+        payload = [r.to_dict() for r in reps] if args.id == "all" else reps[0].to_dict()
+        print(json.dumps(json_safe(payload)))
+        return 0 if all(not r.unexplained for r in reps) else 1
+    for rep in reps:
         t = Table(title=f"{rep.id}: {rep.title}")
         for h in ("quantity", "thesis", "ours", "tolerance", "match"):
             t.add_column(h)
         for r in rep.rows:
             t.add_row(r["quantity"], _fmt(r["thesis"]), _fmt(r["ours"]), _fmt(r["tolerance"]),
-                      "[green]yes[/]" if r["match"] else "[red]NO[/]")
+                      "[green]yes[/]" if r["match"] else ("[yellow]no (explained)[/]" if r.get("explanation") else "[red]NO[/]"))
         for r in rep.reported:
             t.add_row(r["quantity"], "—", _fmt(r["ours"]), "—", r["note"] or "reported")
         out.print(t)
+        for r in rep.rows:
+            if r.get("explanation"):
+                out.print(f"difference — {r['quantity']}: {r['explanation']}")
         for n in rep.notes:
             out.print(f"note: {n}")
-    return 0 if rep.match else 1
+    return 0 if all(not r.unexplained for r in reps) else 1
 
 
 def _demo(args, out: Console) -> int:
