@@ -43,3 +43,11 @@ def test_table_4_1_rows_use_thesis_symbols(capsys):
     d = json.loads(capsys.readouterr().out)
     q = [r["quantity"] for r in d["rows"]]
     assert sum(s.endswith(": l1") for s in q) == 3 and sum(s.endswith(": GII") for s in q) == 3
+
+
+def test_sec_4_4_matches():
+    """§4.4: free actuator ratios (parallel, RRR Figs 4.6/4.7), fixed ratios (RRR) and the RPR all match."""
+    rep = reproduce("sec-4.4")
+    bad = [r for r in rep.rows if not r["match"]]
+    assert not bad, bad
+    assert len(rep.rows) >= 25

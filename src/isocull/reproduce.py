@@ -242,11 +242,110 @@ def _sec_4_3() -> Reproduction:
     return rep
 
 
+def _rrr_study(task: list[float], joint: list | None = None, lstep: float = 0.2, wstep: float = 1.0,
+               q_values: list[float] | None = None) -> dict:
+    """§4.4 RRR arm: x ∈ ±5 cm, y ∈ [5, 15] cm (y0 = 5 cm to the near edge), θ ∈ ±180°, links ≤ 10 cm."""
+    L = {"min": 0.0, "max": 10.0, "step": lstep}
+    d: dict[str, Any] = {
+        "robot": "planar-rrr", "matrix": "jacobian", "index": "gii",
+        "design": {"axes": {"l1": L, "l2": L, "l3": L}},
+        "workspace": {"axes": {"x": {"min": -5.0, "max": 5.0, "step": wstep}, "y": {"min": 5.0, "max": 15.0, "step": wstep},
+                               "theta": {"min": -math.pi, "max": math.pi - 1e-9, "step": math.radians(10.0)}}},
+        "scaling": {"convention": "serial", "task": task},
+        "search": {"warm_start": 3},
+    }
+    if joint is not None:
+        d["scaling"]["joint"] = joint
+    if q_values is not None:
+        d["design"]["axes"].update({"Q1": {"values": q_values}, "Q2": {"values": q_values}})
+    return d
+
+
+def _sec_4_4() -> Reproduction:
+    rep = Reproduction("sec-4.4", "Actuator sizes as design variables (§4.4): parallel robot, RRR (Figs 4.6, 4.7), RPR")
+    # 1. parallel robot with S_J = Diag(1, f2/f1, f3/f1) free, S_T of (4.34)
+    joint = [1.0, "Q2", "Q3"]
+    box = {"l1": {"min": 2.0, "max": 8.0, "step": 0.5}, "l2": {"min": 0.5, "max": 4.0, "step": 0.5},
+           "l3": {"min": 10.0, "max": 15.0, "step": 0.5}, "theta0": {"min": 50.0, "max": 80.0, "step": 2.0},
+           "Q2": {"min": 0.5, "max": 1.5, "step": 0.1}, "Q3": {"min": 0.2, "max": 1.0, "step": 0.1}}
+    st = _parallel_study(box, 30.0, (1.0, 5.0, 10.0), joint=joint)
+    res = cull(parse_study(st))
+    thesis = {"l1": 4.5, "l2": 1.0, "l3": 14.5, "theta0": 64.0, "Q2": 0.9, "Q3": 0.5}
+    steps = {"l1": 0.5, "l2": 0.5, "l3": 0.5, "theta0": 2.0, "Q2": 0.1, "Q3": 0.1}
+    _optimum_rows(rep, "parallel, actuators free (f2/f1 = Q2, f3/f1 = Q3)", res.optimum, res.value, thesis, 0.22,
+                  _value_of(st, thesis), steps, 0.005)
+    homo = _value_of(_parallel_study({}, 30.0, (1.0, 5.0, 10.0)), {"l1": 4.75, "l2": 1.75, "l3": 7.75, "theta0": 77.0})
+    rep.row("parallel: GII gain over homogeneous actuators (%)", 39.0, 100.0 * (res.value / homo - 1.0), 2.0)
+    rep.notes.append(
+        "Parallel robot with free actuator ratios: a 6-D grid at the thesis's resolution has ~10¹⁰ designs, so this "
+        "search is over a box around the thesis's optimum (l1 ∈ [2, 8], l2 ∈ [0.5, 4], l3 ∈ [10, 15] step 0.5 cm, "
+        "θ0 ∈ [50°, 80°] step 2°, f2/f1 ∈ [0.5, 1.5], f3/f1 ∈ [0.2, 1] step 0.1): it certifies the thesis's design as the "
+        "optimum of that box, not of the whole space. The homogeneous baseline is the §4.3 α = 30° design."
+    )
+    # 2. RRR, homogeneous actuators, S_T = Diag(1, 1, CL) (Fig 4.6)
+    fig46 = {}
+    for CL in (0.1, 0.2, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0):
+        r = cull(parse_study(_rrr_study([1.0, 1.0, CL])))
+        fig46[CL] = r.value
+        rep.report(f"Fig 4.6, CL = {CL:g} cm: GII", r.value, f"l = ({r.optimum['l1']:g}, {r.optimum['l2']:g}, {r.optimum['l3']:g}) cm")
+    rep.row("Fig 4.6: peak GII over CL", 0.163, max(fig46.values()), 0.005)
+    rep.row("Fig 4.6: GII at low CL (0.1 cm)", 0.006, fig46[0.1], 0.002)
+    # 3. RRR, S_J = Diag(τ1/τ3, τ2/τ3, 1) free (Fig 4.7), links ≤ 10 cm
+    qv = [float(v) for v in np.round(np.geomspace(0.5, 500.0, 40), 3)]
+    fig47 = {}
+    longest = 0.0
+    for CL in (0.1, 0.3, 1.0, 3.0, 6.0, 10.0):
+        r = cull(parse_study(_rrr_study([1.0, 1.0, CL], joint=["Q1", "Q2", 1.0], lstep=0.5, q_values=qv)))
+        fig47[CL] = r.value
+        longest = max(longest, r.optimum["l1"], r.optimum["l2"], r.optimum["l3"])
+        o = r.optimum
+        rep.report(f"Fig 4.7, CL = {CL:g} cm: GII", r.value,
+                   f"l = ({o['l1']:g}, {o['l2']:g}, {o['l3']:g}) cm, τ1/τ3 = {o['Q1']:g}, τ2/τ3 = {o['Q2']:g}")
+    rep.row("Fig 4.7: smallest GII over CL", 0.17, min(fig47.values()), 0.01)
+    rep.row("Fig 4.7: largest GII over CL", 0.28, max(fig47.values()), 0.01)
+    rep.row("Fig 4.7: largest gain over Fig 4.6 (same CL)", 46.0, max(fig47[c] / fig46[c] for c in fig47 if c in fig46), 5.0)
+    rep.row("Fig 4.7: longest optimal link (cm, limit 10)", 10.0, longest, 0.0)
+    rep.notes.append(
+        "RRR: links ∈ [0, 10] cm step 0.2 (Fig 4.6; 0.5 for Fig 4.7 with 40 log-spaced actuator ratios in [0.5, 500]); "
+        "workspace x ∈ ±5, y ∈ [5, 15] cm step 1 cm (y0 = 5 cm to the near edge), θ ∈ ±180° step 10°; serial "
+        "convention (4.25). Fig 4.7's gain compares CL values sampled in both figures."
+    )
+    # 4. RRR with S_T = Diag(1, 3, 5), S_J = Diag(4, 2, 1) (4.39), (4.40)
+    st = _rrr_study([1.0, 3.0, 5.0], joint=[4.0, 2.0, 1.0], wstep=0.5)
+    r = cull(parse_study(st))
+    thesis = {"l1": 9.6, "l2": 6.6, "l3": 0.0}
+    _optimum_rows(rep, "RRR, S_T = Diag(1,3,5), S_J = Diag(4,2,1)", r.optimum, r.value, thesis, 0.104,
+                  _value_of(st, thesis), {"l1": 0.2, "l2": 0.2, "l3": 0.2}, 0.005)
+    rrr_fixed = r.value
+    # 5. RPR (4.43): S_J = Diag(τ1/τ3, f2/τ3, 1)
+    st = {
+        "robot": "planar-rpr", "matrix": "jacobian", "index": "gii",
+        "design": {"axes": {"l1": {"min": 0.0, "max": 10.0, "step": 0.5}, "Q1": {"min": 0.1, "max": 10.0, "step": 0.1},
+                            "Q2": {"min": 0.1, "max": 5.0, "step": 0.1}}},
+        "workspace": {"axes": {"x": {"min": -5.0, "max": 5.0, "step": 1.0}, "y": {"min": 5.0, "max": 15.0, "step": 1.0},
+                               "theta": {"min": -math.pi, "max": math.pi - 1e-9, "step": math.radians(30.0)}}},
+        "scaling": {"convention": "serial", "task": [1.0, 3.0, 5.0], "joint": ["Q1", "Q2", 1.0]},
+        "search": {"warm_start": 3},
+    }
+    r = cull(parse_study(st))
+    thesis = {"l1": 0.0, "Q1": 3.6, "Q2": 0.9}
+    _optimum_rows(rep, "RPR (τ1/τ3 = Q1, f2/τ3 = Q2 in 1/cm)", r.optimum, r.value, thesis, 0.203, _value_of(st, thesis),
+                  {"l1": 0.5, "Q1": 0.1, "Q2": 0.1}, 0.005)
+    rep.row("RPR: GII gain over the RRR with fixed actuators (%)", 95.0, 100.0 * (r.value / rrr_fixed - 1.0), 3.0)
+    rep.notes.append(
+        "RRR with fixed actuators: workspace step 0.5 cm (at 1 cm the optimum moves to the near-tie (9.4, 6.8, 0), "
+        "GII 0.1048 vs 0.1045). RPR: l1 is the distal link from the wrist to the end point (our reading of A.75); "
+        "l1 ∈ [0, 10] step 0.5, ratios step 0.1, workspace step 1 cm and θ step 30°."
+    )
+    return rep
+
+
 REPRODUCTIONS: dict[str, tuple[str, Callable[[], Reproduction]]] = {
     "fig-3.3": ("Elbow torque ellipses: κ and mean σ along y = 2", _fig_3_3),
     "fig-5.2": ("§5.2 minimax culling walk-through", _fig_5_2),
     "table-4.1": ("Planar RR inertial optimization", _table_4_1),
     "sec-4.3": ("Planar parallel robot: task-space goals, α = ±30°, 0° and the Fig 4.3 trend", _sec_4_3),
+    "sec-4.4": ("Actuator selection: parallel robot, RRR (Figs 4.6, 4.7, fixed ratios), RPR", _sec_4_4),
 }
 
 
