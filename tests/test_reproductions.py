@@ -51,3 +51,13 @@ def test_sec_4_4_matches():
     bad = [r for r in rep.rows if not r["match"]]
     assert not bad, bad
     assert len(rep.rows) >= 25
+
+
+def test_reproduction_figures(tmp_path, capsys):
+    """`reproduce fig-3.3 --plots` and `fig-5.2 --plots` write Fig 3.4 and Figs 5.2–5.5 as PNG files."""
+    for rid, names in (("fig-3.3", {"fig-3.4.png"}), ("fig-5.2", {"fig-5.2.png", "fig-5.3-5.5.png"})):
+        assert main(["reproduce", rid, "--plots", str(tmp_path)]) == 0
+    written = {p.name for p in tmp_path.iterdir()}
+    assert {"fig-3.4.png", "fig-5.2.png", "fig-5.3-5.5.png"} <= written
+    for p in tmp_path.iterdir():
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000

@@ -47,6 +47,7 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("id", nargs="?", help="reproduction id (see --list), or 'all'")
     rp.add_argument("--list", action="store_true", help="list the reproductions")
     rp.add_argument("--json", action="store_true")
+    rp.add_argument("--plots", metavar="DIR", help="write the reproduction's figures (PNG) here")
     b = sub.add_parser("bench", help="kernel and study benchmarks")
     b.add_argument("--json", action="store_true")
     b.add_argument("--quick", action="store_true", help="small sizes (smoke test)")
@@ -145,6 +146,12 @@ def _reproduce(args, out: Console) -> int:
         return 0
     ids = list(REPRODUCTIONS) if args.id == "all" else [args.id]
     reps = [reproduce(i) for i in ids]
+    plots: list[str] = []
+    if args.plots:
+        from isocull.plots import reproduction_figures
+
+        for rep in reps:
+            plots += reproduction_figures(rep, args.plots)
     if args.json:
         payload = [r.to_dict() for r in reps] if args.id == "all" else reps[0].to_dict()
         print(json.dumps(json_safe(payload)))
@@ -164,6 +171,8 @@ def _reproduce(args, out: Console) -> int:
                 out.print(f"difference — {r['quantity']}: {r['explanation']}")
         for n in rep.notes:
             out.print(f"note: {n}")
+    for p in plots:
+        out.print(f"wrote {p}")
     return 0 if all(not r.unexplained for r in reps) else 1
 
 

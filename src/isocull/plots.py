@@ -12,7 +12,7 @@ import numpy as np  # noqa: E402
 
 from isocull.coarse_fine import CoarseFine, TimeSimulation  # noqa: E402
 
-__all__ = ["coarse_fine_figures"]
+__all__ = ["coarse_fine_figures", "reproduction_figures"]
 
 K_FAMILY = (1e0, 1e2, 1e3, 1e4, 1e5, 1e6, 1e8)
 
@@ -76,3 +76,161 @@ def coarse_fine_figures(dev: CoarseFine, sim: TimeSimulation, out_dir: str | Pat
     _freq_figure(dev, "impedance", paths[1])
     _time_figure(sim, paths[2])
     return [str(p) for p in paths]
+
+
+# -- reproduction figures ---------------------------------------------------------
+def _fig_3_4(rep, d: Path) -> list[Path]:
+    x, JT, smin, smax = rep.data["x"], rep.data["JT"], rep.data["smin"], rep.data["smax"]
+    t = np.linspace(0, 2 * np.pi, 200)
+    u = np.stack([np.cos(t), np.sin(t)])
+    fig, ax = plt.subplots(figsize=(6, 6), dpi=120)
+    cmap = plt.get_cmap("coolwarm")
+    for k in range(0, len(x), 100):
+        e = JT[k] @ u
+        ax.plot(e[0], e[1], color=cmap(k / (len(x) - 1)), lw=1, label=f"x = {x[k]:g}" if k % 500 == 0 else None)
+    for r, ls, name in ((smin.min(), "--", "largest inscribed circle (min σ_min)"), (smax.max(), ":", "smallest enclosing circle (max σ_max)")):
+        ax.plot(r * np.cos(t), r * np.sin(t), "k" + ls, lw=1.2, label=name)
+    ax.set_aspect("equal")
+    ax.set_xlabel("τ₁ per unit force")
+    ax.set_ylabel("τ₂ per unit force")
+    ax.set_title(f"Fig 3.4: torque ellipses of Jᵀ, l1=5, l2=4, y=2, x ∈ [−5, 5]\nGII = {smin.min() / smax.max():.3f}")
+    ax.legend(fontsize=7, loc="upper right")
+    ax.grid(alpha=0.3)
+    p = d / "fig-3.4.png"
+    fig.tight_layout()
+    fig.savefig(p)
+    plt.close(fig)
+    return [p]
+
+
+def _fig_5_2_to_5_5(rep, d: Path) -> list[Path]:
+    D = rep.data
+    l1, x, S, worst = D["l1"], D["x"], D["s"], D["worst"]
+    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=120)
+    cs = ax.contourf(x, l1, S, levels=20, cmap="viridis")
+    fig.colorbar(cs, ax=ax, label="s = σ_min/σ_max")
+    ax.set_xlabel("x")
+    ax.set_ylabel("l1")
+    ax.set_title("Fig 5.2: dexterity s(l1, x) of the elbow, l2 from (5.23), y = 2, K = 0.4")
+    p1 = d / "fig-5.2.png"
+    fig.tight_layout()
+    fig.savefig(p1)
+    plt.close(fig)
+    snaps = D["snapshots"]
+    fig, axes = plt.subplots(len(snaps), 1, figsize=(7, 2.4 * len(snaps)), dpi=120, sharex=True)
+    axes = np.atleast_1d(axes)
+    for i, (ax, (ub, alive)) in enumerate(zip(axes, snaps)):
+        ax.plot(l1, worst, "k", lw=1.5, label="min_x s(l1, x) (exhaustive)")
+        bound = np.where(np.isfinite(ub), ub, np.nan)  # searched candidates keep no bound
+        ax.plot(l1, bound, "C1--", lw=1.2, label=f"upper bound Σ_{i + 1}(l1)")
+        dead = alive == 0
+        ax.fill_between(l1, 0, 1, where=dead, color="0.85", step="mid", label="culled")
+        ax.axvline(D["candidates"][i], color="C3", lw=1, label=f"candidate p_{i} = {D['candidates'][i]:g}")
+        ax.set_ylim(0, 0.8)
+        ax.set_ylabel("s")
+        ax.legend(fontsize=7, loc="upper right")
+        ax.set_title(f"Fig 5.{3 + i}: after culling loop {i}", fontsize=9)
+    axes[-1].set_xlabel("l1")
+    p2 = d / "fig-5.3-5.5.png"
+    fig.tight_layout()
+    fig.savefig(p2)
+    plt.close(fig)
+    return [p1, p2]
+
+
+def _draw_parallel(ax, o: dict, title: str, Q=None) -> None:
+    l4 = 20.0
+    th0 = np.radians(o["theta0"])
+    B, P = [], []
+    for i in range(3):
+        phi = np.pi / 2 + i * 2 * np.pi / 3
+        B.append(l4 * np.array([np.cos(phi), np.sin(phi)]))
+        P.append(o[f"l{i + 1}"] * np.array([np.cos(phi + th0), np.sin(phi + th0)]))
+    B, P = np.array(B), np.array(P)
+    ax.fill(*B.T, color="0.92", zorder=0)
+    ax.fill(*P.T, color="C0", alpha=0.5)
+    for i in range(3):
+        w = 1.0 + 3.0 * (Q[i] if Q is not None else 1.0)
+        ax.plot([B[i, 0], P[i, 0]], [B[i, 1], P[i, 1]], "k-", lw=w)
+        ax.text(*(0.5 * (B[i] + P[i])), f"{i + 1}", fontsize=8, color="C3")
+    ax.add_patch(plt.Rectangle((-5, -5), 10, 10, fill=False, ls=":", color="C2"))
+    ax.set_aspect("equal")
+    ax.set_xlim(-22, 22)
+    ax.set_ylim(-13, 22)
+    ax.set_title(title, fontsize=8)
+    ax.axis("off")
+
+
+def _fig_4_3_4_4(rep, d: Path) -> list[Path]:
+    f = rep.data["fig43"]
+    CL = np.array(f["CL"])
+    opt = f["opt"]
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), dpi=120, sharex=True)
+    for k, m in (("l1", "o-"), ("l2", "s-"), ("l3", "^-")):
+        a1.loglog(CL, [o[k] for o in opt], m, label=k)
+    a1.loglog(CL, CL / 1.27, "k:", label="CL / 1.27 (thesis)")
+    a1.set_ylabel("platform radius (cm)")
+    a1.legend(fontsize=8)
+    a1.grid(alpha=0.3, which="both")
+    a1.set_title("Fig 4.3: optimum planar parallel robot vs τ̃_k / f̃_ij (θ0 = 90° throughout)")
+    a2.semilogx(CL, f["gii"], "ko-")
+    a2.axvline(0.7, color="C3", ls="--", lw=1, label="thesis natural length 0.7 cm")
+    a2.set_ylabel("GII")
+    a2.set_xlabel("τ̃_k / f̃_ij = CL (cm)")
+    a2.legend(fontsize=8)
+    a2.grid(alpha=0.3, which="both")
+    p1 = d / "fig-4.3.png"
+    fig.tight_layout()
+    fig.savefig(p1)
+    plt.close(fig)
+    designs = rep.data["designs"]
+    fig, axes = plt.subplots(1, len(designs), figsize=(3.3 * len(designs), 3.4), dpi=120)
+    for ax, (name, o) in zip(np.atleast_1d(axes), designs.items()):
+        _draw_parallel(ax, o, f"Fig 4.4: {name}\nl = ({o['l1']:g}, {o['l2']:g}, {o['l3']:g}), θ0 = {o['theta0']:g}°")
+    p2 = d / "fig-4.4.png"
+    fig.tight_layout()
+    fig.savefig(p2)
+    plt.close(fig)
+    return [p1, p2]
+
+
+def _fig_4_6_4_7(rep, d: Path) -> list[Path]:
+    f46, f47, opt = rep.data["fig46"], rep.data["fig47"], rep.data["fig47_opt"]
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), dpi=120, sharex=True)
+    a1.semilogx(list(f46), list(f46.values()), "o-", label="Fig 4.6: homogeneous actuators")
+    a1.semilogx(list(f47), list(f47.values()), "s-", label="Fig 4.7: actuator ratios free")
+    a1.set_ylabel("GII")
+    a1.legend(fontsize=8)
+    a1.grid(alpha=0.3, which="both")
+    a1.set_title("Figs 4.6, 4.7: planar RRR, links ≤ 10 cm")
+    a2.loglog(list(opt), [o["Q1"] for o in opt.values()], "o-", label="τ̃1/τ̃3")
+    a2.loglog(list(opt), [o["Q2"] for o in opt.values()], "s-", label="τ̃2/τ̃3")
+    a2.set_ylabel("optimal actuator ratio")
+    a2.set_xlabel("τ̃_k / f̃_ij (cm)")
+    a2.legend(fontsize=8)
+    a2.grid(alpha=0.3, which="both")
+    p1 = d / "fig-4.6-4.7.png"
+    fig.tight_layout()
+    fig.savefig(p1)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(3.6, 3.6), dpi=120)
+    o = rep.data["parallel"]
+    _draw_parallel(ax, o, f"Fig 4.4d: actuators sized (leg width ∝ f_i/f_1)\nl = ({o['l1']:g}, {o['l2']:g}, {o['l3']:g}), θ0 = {o['theta0']:g}°",
+                   Q=[1.0, o["Q2"], o["Q3"]])
+    p2 = d / "fig-4.4d.png"
+    fig.tight_layout()
+    fig.savefig(p2)
+    plt.close(fig)
+    return [p1, p2]
+
+
+_FIGURES = {"fig-3.3": _fig_3_4, "fig-5.2": _fig_5_2_to_5_5, "sec-4.3": _fig_4_3_4_4, "sec-4.4": _fig_4_6_4_7}
+
+
+def reproduction_figures(rep, out_dir: str | Path) -> list[str]:
+    """Write the figures of reproduction ``rep`` (if it has any) into ``out_dir``."""
+    if rep.id not in _FIGURES:
+        return []
+    d = Path(out_dir)
+    d.mkdir(parents=True, exist_ok=True)
+    return [str(p) for p in _FIGURES[rep.id](rep, d)]

@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from isocull.cull import cull, exhaustive
+from isocull.cull import CullingSolver, cull, exhaustive
 from isocull.errors import StudyError
-from isocull.indices import condition_number, extreme_singular_values, gii
+from isocull.indices import condition_number, extreme_singular_values, gii, inverse_condition
 from isocull.robots import PlanarElbow
 from isocull.study import Problem, load_study, parse_study
 
@@ -39,6 +39,7 @@ class Reproduction:
     rows: list[dict[str, Any]] = field(default_factory=list)
     reported: list[dict[str, Any]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    data: dict[str, Any] = field(default_factory=dict)  # for figures (isocull.plots); not in to_dict()
 
     @property
     def unexplained(self) -> list[dict[str, Any]]:
@@ -76,6 +77,7 @@ def _fig_3_3() -> Reproduction:
     rep.row("mean singular value: mean(x=±5)/mean(x=0) − 1 (%)", 54.0, dm, 1.0)
     rep.row("symmetry: κ(x=5) − κ(x=−5)", 0.0, kappa[i5] - kappa[im5], 1e-9)
     rep.report("GII", float(gii(G[None])[0]), "Fig 3.4's torus: min σ_min / max σ_max over x ∈ [−5, 5], step 0.01")
+    rep.data = {"x": xs, "JT": G, "smin": smin, "smax": smax}
     rep.report("κ(x=0)", float(kappa[i0]))
     rep.report("κ(x=5)", float(kappa[i5]))
     rep.notes.append("Percentages are relative to the smaller value; the thesis gives no GII for this robot.")
@@ -86,8 +88,17 @@ def _fig_5_2() -> Reproduction:
     rep = Reproduction("fig-5.2", "Minimax culling walk-through of §5.2 (elbow, l2 from (5.23), K = 0.4)")
     study = load_study(study_path("fig-5.2"))
     prob = Problem.from_study(study)
-    res = cull(prob)
-    ex = exhaustive(prob)
+    snaps: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def snap(ev) -> bool:
+        if ev.phase == "sweep" and ev.done == ev.total:
+            snaps.append((solver.ub.astype(float), solver.alive.copy()))
+        return False
+
+    solver = CullingSolver(prob, callback=snap)
+    res = solver.run()
+    values = np.empty(prob.design.size)
+    ex = exhaustive(prob, values_out=values)
     axis = prob.design.axes[0].values
     x = prob.workspace.points[:, 0]
     thesis = [(6.0, 0.0, 0.28), (3.3, -5.0, 0.16), (4.5, 0.0, 0.40)]
@@ -111,6 +122,14 @@ def _fig_5_2() -> Reproduction:
         rep.row("|P_2| besides the incumbent (P_2 = {4.1 … 5.9})", 19, res.loops[2].present - 1 if len(res.loops) > 2 else math.nan, 0)
     rep.report("culling evaluations", res.evaluations)
     rep.report("exhaustive evaluations", ex.evaluations)
+    S = np.empty((len(axis), len(x)))
+    from isocull.robots import PlanarElbow
+
+    for i, l1 in enumerate(axis):
+        rob = PlanarElbow(l1=float(l1), l2=prob.design.decode(i)[0]["l2"])
+        S[i] = inverse_condition(np.stack([rob.matrix("jacobian", (xx, 2.0))[0] for xx in x]))
+    rep.data = {"l1": axis, "x": x, "s": S, "worst": values, "snapshots": snaps,
+                "candidates": [float(axis[r.candidate]) for r in res.loops], "optimum": res.optimum["l1"]}
     rep.notes.append("l1 grid step 0.1 and x step 0.1 (the text implies both by its values 3.3, 2.3, 4.1).")
     rep.notes.append(
         "s is even in x (it depends on r = √(x² + y²) only), so x = ±5 tie in exact arithmetic; rounding in the "
@@ -206,7 +225,7 @@ def _sec_4_3() -> Reproduction:
     # Fig 4.3: S_T = Diag(1, 1, CL), α = 0; mirror symmetry lets θ0 ≥ 0 suffice
     vals = [float(v) for v in np.round(np.geomspace(0.05, 15.0, 44), 3)]
     ax = {"l1": {"values": vals}, "l2": {"values": vals}, "l3": {"values": vals}, "theta0": {"min": 0.0, "max": 175.0, "step": 5.0}}
-    ratios, giis, th0, eq = [], {}, [], []
+    ratios, giis, th0, eq, opts = [], {}, [], [], {}
     for CL in (0.1, 0.2, 0.5, 0.7, 1.0, 2.0, 5.0, 10.0):
         res = cull(parse_study(_parallel_study(ax, 0.0, (1.0, 1.0, CL))))
         o = res.optimum
@@ -215,6 +234,7 @@ def _sec_4_3() -> Reproduction:
         giis[CL] = res.value
         th0.append(o["theta0"])
         eq.append(max(o["l1"], o["l2"], o["l3"]) / min(o["l1"], o["l2"], o["l3"]))
+        opts[CL] = o
         rep.report(f"Fig 4.3, CL = {CL:g} cm: l1, l2, l3, θ0, GII", res.value,
                    f"l = ({o['l1']:g}, {o['l2']:g}, {o['l3']:g}) cm, θ0 = {o['theta0']:g}°, CL / mean radius = {CL / r:.3f}")
     rep.row("Fig 4.3: largest |θ0 − 90°| over CL (θ0 ≈ 90°)", 0.0, max(abs(t - 90.0) for t in th0), 10.0)
@@ -230,6 +250,8 @@ def _sec_4_3() -> Reproduction:
             "(unknown in the thesis; ours 2.5 cm, 10°) can make."
         )
     rep.report("Fig 4.3: CL with the largest GII among the samples", max(giis, key=giis.get))
+    rep.data = {"fig43": {"CL": list(giis), "gii": list(giis.values()), "opt": [opts[c] for c in giis]},
+                "designs": {f"α = {a:+.0f}°": found[a].optimum for a in found}}
     rep.notes.append(
         "Design grid l1…l3 ∈ [0.25, 10] cm step 0.25, θ0 ∈ [−180°, 179°] step 1°; workspace x, y ∈ ±5 cm step 2.5 cm, "
         "θ ∈ ±30° step 10°; l4 = 20 cm; base joint 1 on the +j axis, platform joints at φ_i + θ0. Fig 4.3 uses 44 "
@@ -288,6 +310,7 @@ def _sec_4_4() -> Reproduction:
         r = cull(parse_study(_rrr_study([1.0, 1.0, CL])))
         fig46[CL] = r.value
         rep.report(f"Fig 4.6, CL = {CL:g} cm: GII", r.value, f"l = ({r.optimum['l1']:g}, {r.optimum['l2']:g}, {r.optimum['l3']:g}) cm")
+    rep.data = {"fig46": fig46, "fig47": {}, "fig47_opt": {}, "parallel": res.optimum}
     rep.row("Fig 4.6: peak GII over CL", 0.163, max(fig46.values()), 0.005)
     rep.row("Fig 4.6: GII at low CL (0.1 cm)", 0.006, fig46[0.1], 0.002)
     # 3. RRR, S_J = Diag(τ1/τ3, τ2/τ3, 1) free (Fig 4.7), links ≤ 10 cm
@@ -297,6 +320,8 @@ def _sec_4_4() -> Reproduction:
     for CL in (0.1, 0.3, 1.0, 3.0, 6.0, 10.0):
         r = cull(parse_study(_rrr_study([1.0, 1.0, CL], joint=["Q1", "Q2", 1.0], lstep=0.5, q_values=qv)))
         fig47[CL] = r.value
+        rep.data["fig47"][CL] = r.value
+        rep.data["fig47_opt"][CL] = r.optimum
         longest = max(longest, r.optimum["l1"], r.optimum["l2"], r.optimum["l3"])
         o = r.optimum
         rep.report(f"Fig 4.7, CL = {CL:g} cm: GII", r.value,
