@@ -61,3 +61,10 @@ def test_reproduction_figures(tmp_path, capsys):
     assert {"fig-3.4.png", "fig-5.2.png", "fig-5.3-5.5.png"} <= written
     for p in tmp_path.iterdir():
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
+
+
+def test_table_5_1_matches():
+    """Table 5.1: the seven-parameter five-bar optimum (1.5, 7.5, 9.5, 9.5, 7.5, π/2, 0) and its symmetry."""
+    rep = reproduce("table-5.1")
+    bad = [r for r in rep.rows if not r["match"]]
+    assert not bad, bad

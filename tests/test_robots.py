@@ -27,7 +27,7 @@ def test_every_matrix_has_its_declared_shape(name):
     """Each matrix kernel fills exactly rows × cols finite entries at a reachable pose."""
     cls = get_robot(name)
     robot = cls.from_values({})
-    x = np.array([3.0, 4.0] + [0.0] * (len(cls.pose) - 2))
+    x = np.array([0.0, 0.0] if name == "five-bar" else [3.0, 4.0] + [0.0] * (len(cls.pose) - 2))
     for mname, spec in cls.matrices.items():
         G, dist = robot.matrix(mname, x)
         assert G.shape == (spec.rows, spec.cols)
@@ -159,3 +159,58 @@ def test_parallel_inverse_jacobian_and_mirror_symmetry():
         m = PlanarParallel(r.l1, r.l3, r.l2, 20.0, -r.theta0)
         Jm, _ = m.matrix("jacobian", np.array([-x[0], x[1], -x[2]]))
         np.testing.assert_allclose(extreme_singular_values(Jm), extreme_singular_values(J), rtol=1e-10)
+
+
+def _five_bar_ik(p, pt, sl, sr):
+    """Actuator angles of the five-bar at end point pt (reference, numpy)."""
+    l1, l2, l3, l4, l5 = p
+
+    def arm(bx, a, c, s):
+        d = np.hypot(pt[0] - bx, pt[1])
+        return math.atan2(pt[1], pt[0] - bx) + s * math.acos((a * a - c * c + d * d) / (2 * a * d))
+
+    return np.array([arm(-l1, l5, l4, sl), arm(l1, l2, l3, sr)])
+
+
+@pytest.mark.parametrize("branches", [(1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)])
+def test_five_bar_inverse_jacobian_matches_finite_differences(branches):
+    """(A.52) generalized to every posture: J = ∂(q2, q3)/∂(x3, y3); elbows close their loops (FK∘IK)."""
+    from isocull.robots import FiveBar
+    from isocull.robots.five_bar import five_bar_point
+
+    rng = np.random.default_rng(8)
+    for _ in range(30):
+        links = (rng.uniform(0, 3), *rng.uniform(6, 10, 4))
+        fb = FiveBar(*links, r=10.0, w=6.0, gamma=math.pi / 2, eta=rng.uniform(0, 1), left=branches[0], right=branches[1])
+        x = rng.uniform(-0.5, 0.5, 2)
+        J, dist = fb.matrix("jacobian", x)
+        if dist > 0:
+            continue
+        pt = np.array(five_bar_point(fb.vector(), x))
+        h = 1e-6
+        Jfd = np.stack([(_five_bar_ik(links, pt + h * e, *branches) - _five_bar_ik(links, pt - h * e, *branches)) / (2 * h)
+                        for e in np.eye(2)], 1)
+        np.testing.assert_allclose(J, Jfd, atol=1e-5)
+        # forward check: both elbows at their link lengths from the end point
+        q = _five_bar_ik(links, pt, *branches)
+        for bx, a, c, qi in ((-links[0], links[4], links[3], q[0]), (links[0], links[1], links[2], q[1])):
+            elbow = np.array([bx + a * math.cos(qi), a * math.sin(qi)])
+            assert np.hypot(*(pt - elbow)) == pytest.approx(c, rel=1e-9)
+
+
+def test_five_bar_table_5_4_kinematic_gii():
+    """Table 5.4: solutions A and B have kinematic GII 0.366 and 0.246 (w = 10, Δw = 0.1, elbow-out)."""
+    from isocull.cull import exhaustive
+    from isocull.study import Problem, parse_study
+
+    def gii_of(**kw):
+        st = parse_study({"robot": "five-bar", "matrix": "jacobian", "index": "gii", "robot_parameters": kw,
+                          "design": {"axes": {"w": {"values": [10.0]}}},
+                          "workspace": {"axes": {"u": {"min": -0.5, "max": 0.5, "step": 0.01},
+                                                 "v": {"min": -0.5, "max": 0.5, "step": 0.01}}}})
+        return exhaustive(Problem.from_study(st)).value
+
+    A = gii_of(l1=1.6, l2=7.6, l5=7.6, l3=9.8, l4=9.8, r=10.4, gamma=math.pi / 2, eta=0.0)
+    B = gii_of(l1=0.4, l2=7.2, l5=7.2, l3=8.2, l4=8.2, r=-8.6, gamma=math.pi / 2, eta=0.0)
+    assert A == pytest.approx(0.366, abs=0.0005)
+    assert B == pytest.approx(0.246, abs=0.0005)

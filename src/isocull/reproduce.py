@@ -365,12 +365,50 @@ def _sec_4_4() -> Reproduction:
     return rep
 
 
+def _table_5_1() -> Reproduction:
+    rep = Reproduction("table-5.1", "Seven-parameter kinematic optimum of the five-bar linkage (Table 5.1)")
+    P = math.pi / 20
+    st = {
+        "robot": "five-bar", "matrix": "jacobian", "index": "gii",
+        "robot_parameters": {"r": 10.0, "w": 10.0, "left": 1.0, "right": -1.0},
+        "design": {"axes": {
+            "l1": {"min": 0.0, "max": 3.0, "step": 0.5}, "l2": {"min": 4.0, "max": 10.0, "step": 0.5},
+            "l3": {"min": 7.0, "max": 14.0, "step": 0.5}, "l4": {"min": 7.0, "max": 14.0, "step": 0.5},
+            "l5": {"min": 4.0, "max": 10.0, "step": 0.5},
+            "gamma": {"values": [i * P for i in range(11)]}, "eta": {"values": [i * P for i in range(10)]}}},
+        "workspace": {"axes": {"u": {"min": -0.5, "max": 0.5, "step": 0.01}, "v": {"min": -0.5, "max": 0.5, "step": 0.01}}},
+        "search": {"warm_start": 2},
+    }
+    res = cull(parse_study(st))
+    o = res.optimum
+    thesis = {"l1": 1.5, "l2": 7.5, "l3": 9.5, "l4": 9.5, "l5": 7.5, "gamma": math.pi / 2, "eta": 0.0}
+    tol = {"l1": 0.25, "l2": 0.25, "l3": 0.25, "l4": 0.25, "l5": 0.25, "gamma": P / 2, "eta": P / 2}
+    for k, v in thesis.items():
+        rep.row(f"optimum {k}", v, o[k], tol[k])
+    rep.row("left/right symmetry: l2 − l5", 0.0, o["l2"] - o["l5"], 1e-12)
+    rep.row("left/right symmetry: l3 − l4", 0.0, o["l3"] - o["l4"], 1e-12)
+    rep.row("workspace on the symmetry axis: γ − π/2", 0.0, o["gamma"] - math.pi / 2, 1e-12)
+    rep.row("workspace size M (Table 5.7)", 1.02e4, res.M, 50)
+    rep.report("GII of the optimum", res.value, "not printed in the thesis")
+    rep.report("design-space size N", res.N, "thesis: 2.66·10⁷ (its γ, η counts are not stated; ours 11 × 10)")
+    rep.report("global : culling effort", res.ratio, "thesis (Table 5.7): 3670 : 1")
+    rep.notes.append(
+        "Placement (Fig 5.6 missing): a w × w square centred at distance r from the actuators' midpoint in direction γ, "
+        "rotated by η; r = w = 10 cm, Δw = 0.1 cm (101 × 101 = 10,201 poses, Table 5.7's 1.02·10⁴). The same reading gives "
+        "Table 5.4's kinematic GIIs of solutions A and B (0.366, 0.246) exactly (tests/test_robots.py). Posture: elbow "
+        "branches (left, right) = (+1, −1), the elbow-out posture of §5.3. γ ∈ [0, π/2] and η ∈ [0, 9π/20] step π/20 "
+        "(η = π/2 is the same square as η = 0)."
+    )
+    return rep
+
+
 REPRODUCTIONS: dict[str, tuple[str, Callable[[], Reproduction]]] = {
     "fig-3.3": ("Elbow torque ellipses: κ and mean σ along y = 2", _fig_3_3),
     "fig-5.2": ("§5.2 minimax culling walk-through", _fig_5_2),
     "table-4.1": ("Planar RR inertial optimization", _table_4_1),
     "sec-4.3": ("Planar parallel robot: task-space goals, α = ±30°, 0° and the Fig 4.3 trend", _sec_4_3),
     "sec-4.4": ("Actuator selection: parallel robot, RRR (Figs 4.6, 4.7, fixed ratios), RPR", _sec_4_4),
+    "table-5.1": ("Five-bar seven-parameter kinematic optimum and its symmetry", _table_5_1),
 }
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from isocull.errors import RobotNotFound
 from isocull.robots.base import MatrixSpec, Robot, RobotBase
+from isocull.robots.five_bar import FiveBar
 from isocull.robots.planar_elbow import PlanarElbow, margin_forearm
 from isocull.robots.planar_parallel import PlanarParallel
 from isocull.robots.planar_rpr import PlanarRPR
@@ -16,6 +17,7 @@ from isocull.robots.planar_rr import PlanarRR
 from isocull.robots.planar_rrr import PlanarRRR
 
 __all__ = [
+    "FiveBar",
     "MatrixSpec",
     "PlanarElbow",
     "PlanarParallel",
@@ -59,3 +61,4 @@ register(PlanarRR)
 register(PlanarRRR)
 register(PlanarRPR)
 register(PlanarParallel)
+register(FiveBar)
