@@ -106,7 +106,7 @@ def test_reproduce_list_and_robots(capsys):
     """`reproduce --list` names the three reproductions; `robots` lists the models."""
     assert main(["reproduce", "--list", "--json"]) == 0
     ids = {r["id"] for r in json.loads(capsys.readouterr().out)}
-    assert {"fig-3.3", "fig-5.2", "table-4.1", "sec-4.3", "sec-4.4", "table-5.1"} <= ids
+    assert {"fig-3.3", "fig-5.2", "table-4.1", "sec-4.3", "sec-4.4", "table-5.1", "fig-5.7"} <= ids
     assert main(["robots"]) == 0
     assert "planar-rr" in capsys.readouterr().out
 

@@ -68,3 +68,10 @@ def test_table_5_1_matches():
     rep = reproduce("table-5.1")
     bad = [r for r in rep.rows if not r["match"]]
     assert not bad, bad
+
+
+def test_fig_5_7_matches_or_explains():
+    """Fig 5.7: the r = 10.4 elbow-out optimum is Table 5.3 A's (1.6, 7.6, 9.8), GII 0.366; misses are explained."""
+    rep = reproduce("fig-5.7")
+    assert not rep.unexplained, rep.unexplained
+    assert all(r["match"] for r in rep.rows if r["quantity"].startswith("r = 10.4"))

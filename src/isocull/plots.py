@@ -224,7 +224,31 @@ def _fig_4_6_4_7(rep, d: Path) -> list[Path]:
     return [p1, p2]
 
 
-_FIGURES = {"fig-3.3": _fig_3_4, "fig-5.2": _fig_5_2_to_5_5, "sec-4.3": _fig_4_3_4_4, "sec-4.4": _fig_4_6_4_7}
+def _fig_5_7(rep, d: Path) -> list[Path]:
+    c = rep.data["curves"]
+    r = np.array(c["r"])
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), dpi=120, sharex=True)
+    for key, m, name in (("out", "o-", "branch (+1, −1): elbow-out for r > 0"), ("in", "s--", "branch (−1, +1): elbow-in for r > 0")):
+        a1.plot(r, [p["gii"] for p in c[key]], m, ms=3, label=name)
+    a1.set_ylabel("kinematic GII")
+    a1.legend(fontsize=8)
+    a1.grid(alpha=0.3)
+    a1.set_title("Fig 5.7: five-bar optimum vs workspace distance r (Table 5.2 space)")
+    best = [max(a, b, key=lambda q: q["gii"]) for a, b in zip(c["out"], c["in"])]
+    for k, m in (("l1", "o-"), ("l2", "s-"), ("l3", "^-")):
+        a2.plot(r, [b[k] for b in best], m, ms=3, label={"l1": "l1", "l2": "l2,5", "l3": "l3,4"}[k])
+    a2.set_ylabel("optimum link lengths (cm)")
+    a2.set_xlabel("r (cm)")
+    a2.legend(fontsize=8)
+    a2.grid(alpha=0.3)
+    p = d / "fig-5.7.png"
+    fig.tight_layout()
+    fig.savefig(p)
+    plt.close(fig)
+    return [p]
+
+
+_FIGURES = {"fig-3.3": _fig_3_4, "fig-5.2": _fig_5_2_to_5_5, "sec-4.3": _fig_4_3_4_4, "sec-4.4": _fig_4_6_4_7, "fig-5.7": _fig_5_7}
 
 
 def reproduction_figures(rep, out_dir: str | Path) -> list[str]:

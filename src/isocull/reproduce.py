@@ -402,6 +402,71 @@ def _table_5_1() -> Reproduction:
     return rep
 
 
+def _five_bar_52(r: float, left: float, right: float) -> dict:
+    """Table 5.2 space at distance r: l1 ∈ [0, 15], l2 = l5 and l3 = l4 ∈ [5, 30], step 0.2; x ≥ 0 half workspace."""
+    return {
+        "robot": "five-bar", "matrix": "jacobian", "index": "gii",
+        "robot_parameters": {"r": r, "w": 10.0, "gamma": math.pi / 2, "eta": 0.0, "left": left, "right": right},
+        "design": {"axes": {"l1": {"min": 0.0, "max": 15.0, "step": 0.2}, "l2": {"min": 5.0, "max": 30.0, "step": 0.2},
+                            "l3": {"min": 5.0, "max": 30.0, "step": 0.2}},
+                   "derived": {"l5": "l2", "l4": "l3"}},
+        "workspace": {"axes": {"u": {"min": -0.5, "max": 0.5, "step": 0.01, "half": True},
+                               "v": {"min": -0.5, "max": 0.5, "step": 0.01}}},
+        "search": {"warm_start": 3},
+    }
+
+
+def _fig_5_7() -> Reproduction:
+    rep = Reproduction("fig-5.7", "Five-bar: optimum geometry, GII and posture vs r on the Table 5.2 space (Fig 5.7)")
+    res = cull(parse_study(_five_bar_52(10.4, 1.0, -1.0)))
+    o = res.optimum
+    rep.row("design-space size (Table 5.7: 1.21·10⁶)", 1.21e6, res.N, 0.005e6)
+    rep.row("workspace size (Table 5.7: 5151)", 5151, res.M, 0)
+    for k, v in (("l1", 1.6), ("l2", 7.6), ("l3", 9.8)):
+        rep.row(f"r = 10.4, elbow-out optimum {k} (Table 5.3 A)", v, o[k], 0.1)
+    rep.row("r = 10.4, elbow-out kinematic GII (Table 5.4 A)", 0.366, res.value, 0.005)
+    rep.report("global : culling effort at r = 10.4", res.ratio, "thesis (Table 5.7): 1910 : 1 typical per r")
+    curves: dict[str, list] = {"r": [], "out": [], "in": []}
+    for r in range(-25, 26, 2):
+        curves["r"].append(float(r))
+        for key, (lft, rgt) in (("out", (1.0, -1.0)), ("in", (-1.0, 1.0))):
+            c = cull(parse_study(_five_bar_52(float(r), lft, rgt)))
+            curves[key].append({**c.optimum, "gii": c.value})
+    rep.data = {"curves": curves}
+    R = np.array(curves["r"])
+    best = np.array([max(a["gii"], b["gii"]) for a, b in zip(curves["out"], curves["in"])])
+    mid = best[(R >= 1) & (R <= 9)]
+    good = best[(R >= 11)]
+    rep.row("r ∈ [1, 10] GII below every |r| > 10 GII (max − min)", 0.0, max(0.0, float(mid.max() - good.min())), 0.0)
+    if not rep.rows[-1]["match"]:
+        lo = [f"{x:g}: {g:.3f}" for x, g in zip(R, best) if 1 <= x <= 9]
+        rep.rows[-1]["explanation"] = (
+            "our best GII for r ∈ [1, 9] (" + ", ".join(lo) + ") is poor only from r ≈ 5 on; at r = 1–3 it equals the "
+            f"|r| > 10 values ({good.min():.3f} at r = 11) with the actuators at the 15 cm bound (long links, as the "
+            "thesis says). The thesis's boundary of the 'M' range (r ≤ 1) and ours (r ≈ 3–4) differ."
+        )
+    at15 = int(np.where(R == 15)[0][0])
+    out15, in15 = curves["out"][at15], curves["in"][at15]
+    rep.row("r = 15: elbow-in GII close to elbow-out (|Δ|)", 0.0, abs(out15["gii"] - in15["gii"]), 0.02)
+    rep.row("r = 15: elbow-in needs longer links (l2 + l3, in − out > 0)", 1.0,
+            float(in15["l2"] + in15["l3"] > out15["l2"] + out15["l3"]), 0.0)
+    bests = [max(a, b, key=lambda q: q["gii"]) for a, b in zip(curves["out"], curves["in"])]
+    jumps = [(R[i], R[i + 1]) for i in range(len(R) - 1)
+             if 8 <= R[i] <= 14 and abs(bests[i]["l1"] - bests[i + 1]["l1"]) > 5.0]
+    rep.row("the optimum's l1 jumps (> 5 cm) between r samples around r = 10 (in [8, 14])", 1.0, float(bool(jumps)), 0.0)
+    if jumps:
+        rep.report("where the optimum jumps (posture switch)", float(jumps[0][1]), f"between r = {jumps[0][0]:g} and {jumps[0][1]:g}")
+    rep.row("r ∈ [−3, 1] is viable: its best GII exceeds r = 10.4's elbow-out GII", 1.0,
+            float(best[(R >= -3) & (R <= 1)].min() > res.value), 0.0)
+    rep.notes.append(
+        "Postures are the two mirror-symmetric elbow branches: (+1, −1) is elbow-out for r > 0, (−1, +1) elbow-in; "
+        "for r < 0 they swap (the curves are mirror images in r). The thesis's 'M' posture, best for r ∈ [−3, 1], is "
+        "the branch that wins there with the actuators far apart (l1 at its 15 cm bound). r step 2 cm for the curves; "
+        "half workspace x ≥ 0 by the left/right symmetry (valid for these two postures)."
+    )
+    return rep
+
+
 REPRODUCTIONS: dict[str, tuple[str, Callable[[], Reproduction]]] = {
     "fig-3.3": ("Elbow torque ellipses: κ and mean σ along y = 2", _fig_3_3),
     "fig-5.2": ("§5.2 minimax culling walk-through", _fig_5_2),
@@ -409,6 +474,7 @@ REPRODUCTIONS: dict[str, tuple[str, Callable[[], Reproduction]]] = {
     "sec-4.3": ("Planar parallel robot: task-space goals, α = ±30°, 0° and the Fig 4.3 trend", _sec_4_3),
     "sec-4.4": ("Actuator selection: parallel robot, RRR (Figs 4.6, 4.7, fixed ratios), RPR", _sec_4_4),
     "table-5.1": ("Five-bar seven-parameter kinematic optimum and its symmetry", _table_5_1),
+    "fig-5.7": ("Five-bar optimum geometry, GII and posture vs r (Table 5.2 space)", _fig_5_7),
 }
 
 
