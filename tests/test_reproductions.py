@@ -70,8 +70,36 @@ def test_table_5_1_matches():
     assert not bad, bad
 
 
-def test_fig_5_7_matches_or_explains():
-    """Fig 5.7: the r = 10.4 elbow-out optimum is Table 5.3 A's (1.6, 7.6, 9.8), GII 0.366; misses are explained."""
-    rep = reproduce("fig-5.7")
+def test_fig_5_7_quick_matches():
+    """Fig 5.7 (quick r grid): the r = 10.4 optimum is Table 5.3 A's (1.6, 7.6, 9.8), GII 0.366, and the posture claims hold."""
+    rep = reproduce("fig-5.7", quick=True)
+    assert rep.quick
+    bad = [r for r in rep.rows if not r["match"]]
+    assert not bad, bad
+    assert sum(r["quantity"].startswith("r = 10.4") for r in rep.rows) == 5
+
+
+def test_table_5_3_quick_matches_or_near_ties():
+    """Table 5.3 (quick): space A's optimum is the thesis's exactly; space B's is a documented near-tie."""
+    rep = reproduce("table-5.3", quick=True)
     assert not rep.unexplained, rep.unexplained
-    assert all(r["match"] for r in rep.rows if r["quantity"].startswith("r = 10.4"))
+    a_rows = [r for r in rep.rows if r["quantity"].startswith("space A: optimum")]
+    assert len(a_rows) == 4 and all(r["match"] and "explanation" not in r for r in a_rows)
+    tie = next(r for r in rep.rows if "near-tie check" in r["quantity"])
+    assert tie["match"] and abs(tie["ours"]) <= 0.005
+
+
+def test_table_5_4_and_5_7_and_fig_5_8(tmp_path, capsys):
+    """Table 5.4's kinematic GIIs match and its inertia rows are matched or explained; Table 5.7 has rows 1–4;
+    Fig 5.8's surfaces are smooth with isotropic points; the figures are written."""
+    t54 = reproduce("table-5.4")
+    assert not t54.unexplained, t54.unexplained
+    assert all(r["match"] for r in t54.rows if "kinematic" in r["quantity"])
+    t57 = reproduce("table-5.7", quick=True)
+    assert [r["quantity"].split(":")[0] for r in t57.rows] == ["Table 5.1", "Table 5.2 (median over r)", "Table 5.3 A", "Table 5.3 B"]
+    assert not t57.unexplained or all("explanation" in r for r in t57.unexplained)
+    assert main(["reproduce", "fig-5.8", "--quick", "--plots", str(tmp_path)]) == 0
+    assert main(["reproduce", "table-5.3", "--quick", "--plots", str(tmp_path), "--markdown", str(tmp_path / "r.md")]) == 0
+    assert {"fig-5.8.png", "table-5.3.png"} <= {p.name for p in tmp_path.iterdir()}
+    md = (tmp_path / "r.md").read_text()
+    assert "## table-5.3" in md and "| space A: optimum r |" in md and "--markdown" in md

@@ -214,3 +214,143 @@ def test_five_bar_table_5_4_kinematic_gii():
     B = gii_of(l1=0.4, l2=7.2, l5=7.2, l3=8.2, l4=8.2, r=-8.6, gamma=math.pi / 2, eta=0.0)
     assert A == pytest.approx(0.366, abs=0.0005)
     assert B == pytest.approx(0.246, abs=0.0005)
+
+
+def _five_bar_links_ke(links, pt, vel, branches, m, rt, rod, h=1e-6):
+    """Kinetic energy of the four moving links at end-point velocity ``vel`` (reference, numpy).
+
+    Elbow velocities by central differences of the reference IK. rod = 0: the thesis's
+    model, mass m l at the link centre plus I_L = m l r_t²/2 (A.54), (A.59); rod = 1: the
+    exact energy of a uniform thin tube, M/6 (|v_a|² + v_a·v_b + |v_b|²) + ½ (M r_t²/2) ω².
+    """
+    l1 = links[0]
+
+    def joints(p):
+        q = _five_bar_ik(links, p, *branches)
+        el = np.array([-l1 + links[4] * math.cos(q[0]), links[4] * math.sin(q[0])])
+        er = np.array([l1 + links[1] * math.cos(q[1]), links[1] * math.sin(q[1])])
+        return el, er
+
+    (el_p, er_p), (el_m, er_m) = joints(pt + h * vel), joints(pt - h * vel)
+    el, er = joints(pt)
+    v_el, v_er = (el_p - el_m) / (2 * h), (er_p - er_m) / (2 * h)
+    ke = 0.0
+    base_l, base_r = np.array([-l1, 0.0]), np.array([l1, 0.0])
+    for a, b, va, vb in ((base_l, el, np.zeros(2), v_el), (el, pt, v_el, vel),
+                         (base_r, er, np.zeros(2), v_er), (er, pt, v_er, vel)):
+        seg = b - a
+        ln = float(np.hypot(*seg))
+        M = m * ln
+        omega = (seg[0] * (vb - va)[1] - seg[1] * (vb - va)[0]) / ln**2
+        if rod:
+            ke += M / 6 * (va @ va + va @ vb + vb @ vb) + 0.5 * (M * rt**2 / 2) * omega**2
+        else:
+            vm = (va + vb) / 2
+            ke += 0.5 * M * (vm @ vm) + 0.5 * (M * rt**2 / 2) * omega**2
+    return ke
+
+
+@pytest.mark.parametrize("rod", [0.0, 1.0])
+@pytest.mark.parametrize("branches", [(1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)])
+def test_five_bar_mass_matrix_is_the_links_kinetic_energy(branches, rod):
+    """(A.53): ½ vᵀ D v equals the links' kinetic energy; D is symmetric positive definite, linear in t."""
+    from isocull.robots import FiveBar
+    from isocull.robots.five_bar import five_bar_point, tube_sizing
+
+    rng = np.random.default_rng(9)
+    checked = 0
+    for _ in range(40):
+        links = (rng.uniform(0, 3), *rng.uniform(6, 10, 4))
+        fb = FiveBar(*links, r=rng.uniform(-12, 12), w=6.0, gamma=math.pi / 2, eta=rng.uniform(0, 1),
+                     left=branches[0], right=branches[1], t=rng.uniform(0.05, 0.3), rod=rod)
+        x = rng.uniform(-0.5, 0.5, 2)
+        D, dist = fb.matrix("mass", x)
+        _, dj = fb.matrix("jacobian", x)
+        assert dist == dj  # one reachability rule for both matrices
+        if dist > 0:
+            continue
+        np.testing.assert_allclose(D, D.T, rtol=1e-12, atol=0)
+        assert np.all(np.linalg.eigvalsh(D) > 0)
+        pt = np.array(five_bar_point(fb.vector(), x))
+        rt, m = tube_sizing(sum(links[1:]), fb.omega, fb.t)
+        for v in rng.normal(size=(3, 2)):
+            ke = _five_bar_links_ke(links, pt, v, branches, m, rt, rod)
+            assert 0.5 * v @ D @ v == pytest.approx(ke, rel=1e-6)
+        D2, _ = FiveBar(*links, r=fb.r, w=6.0, gamma=fb.gamma, eta=fb.eta, left=fb.left, right=fb.right,
+                        t=2 * fb.t, rod=rod).matrix("mass", x)
+        np.testing.assert_allclose(D2, 2 * D, rtol=1e-12)
+        checked += 1
+    assert checked >= 15
+
+
+def test_five_bar_tube_sizing_constants():
+    """(A.63), (A.64): r = 1.27·10⁻⁶ (Σl)² ω and m = 2.21·10⁻⁵ (Σl)² ω t (g/cm), to the printed digits."""
+    from isocull.robots.five_bar import tube_sizing
+
+    L, omega, t = 34.8, 200 * math.pi, 0.1
+    rt, m = tube_sizing(L, omega, t)
+    assert rt / (L**2 * omega) == pytest.approx(1.27e-6, rel=0.005)
+    assert m / (L**2 * omega * t) == pytest.approx(2.21e-5, rel=0.005)
+
+
+def test_five_bar_mass_singular_at_a_stretched_arm():
+    """A stretched right arm (end point at l2 + l3 from its actuator) has an unbounded end-point inertia."""
+    from isocull.robots import FiveBar
+
+    fb = FiveBar(l1=1.0, l2=5.0, l3=5.0, l4=8.0, l5=6.0, r=9.0, w=2.0, gamma=0.0, eta=0.0)
+    D, dist = fb.matrix("mass", np.array([0.0, 0.0]))  # end point (9, 0): right arm d = 8 < 10, fine
+    assert dist == 0.0 and np.all(np.isfinite(D))
+    fb = FiveBar(l1=1.0, l2=4.0, l3=4.0, l4=9.0, l5=6.0, r=9.0, w=2.0, gamma=0.0, eta=0.0)
+    D, dist = fb.matrix("mass", np.array([0.0, 0.0]))  # right arm exactly stretched (d = 8)
+    assert dist == 0.0
+    assert not np.all(np.isfinite(D)) or np.linalg.svd(D, compute_uv=False)[0] > 1e8
+
+
+@pytest.mark.parametrize("branches", [(1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)])
+def test_five_bar_3dof_kinematics_and_jacobians(branches):
+    """A.1–A.41: DK∘IK = identity, J = ∂q/∂x (finite differences), and the thesis's J⁻¹ = J'' T (A.24) inverts J."""
+    from isocull.robots import FiveBar3
+    from isocull.robots.five_bar_3dof import assembly_of, direct_kinematics_3dof, inverse_kinematics_3dof
+
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(60):
+        fb = FiveBar3(rng.uniform(0.5, 3), *rng.uniform(6, 10, 4), left=branches[0], right=branches[1])
+        x = np.array([rng.uniform(-4, 4), rng.uniform(-9, 9), rng.uniform(-9, 9)])
+        dist, q = inverse_kinematics_3dof(fb, x)
+        J, dj = fb.matrix("jacobian", x)
+        Ji, di = fb.matrix("inverse_jacobian", x)
+        assert dist == dj == di
+        if dist > 0:
+            continue
+        np.testing.assert_allclose(direct_kinematics_3dof(fb, q, assembly_of(fb, x)), x, atol=1e-9)
+        h = 1e-6
+        Jfd = np.stack([(inverse_kinematics_3dof(fb, x + h * e)[1] - inverse_kinematics_3dof(fb, x - h * e)[1]) / (2 * h)
+                        for e in np.eye(3)], 1)
+        np.testing.assert_allclose(J, Jfd, atol=1e-6)
+        np.testing.assert_allclose(Ji @ J, np.eye(3), atol=1e-9)
+        checked += 1
+    assert checked >= 20
+
+
+def test_five_bar_3dof_reduces_to_the_planar_linkage_and_is_singular_where_expected():
+    """At z = 0 (q1 = 0) rows 2–3 of J are the planar (A.52); J is singular on the q1 axis (ρ = 0) and at a stretched arm."""
+    from isocull.robots import FiveBar, FiveBar3
+
+    fb3 = FiveBar3(1.6, 7.6, 9.8, 9.8, 7.6)
+    fb2 = FiveBar(1.6, 7.6, 9.8, 9.8, 7.6, r=0.0, w=1.0, gamma=0.0, eta=0.0)
+    for px, py in ((0.0, 10.4), (3.0, 6.0), (-4.0, 12.0)):
+        J3, _ = fb3.matrix("jacobian", (px, py, 0.0))
+        J2, _ = fb2.matrix("jacobian", (px, py))
+        np.testing.assert_allclose(J3[1:, :2], J2, rtol=1e-12)
+        assert J3[0, 0] == 0.0 and J3[0, 1] == 0.0 and J3[0, 2] == pytest.approx(1.0 / py)
+        assert J3[1, 2] == 0.0 and J3[2, 2] == 0.0
+    J, dist = FiveBar3(1.6, 8.0, 8.0, 8.0, 8.0).matrix("jacobian", (0.5, 0.0, 0.0))  # on the q1 axis: q1 undefined
+    assert dist == 0.0 and not np.all(np.isfinite(J))
+    # right arm stretched: end point at distance l2 + l3 from (l1, 0): q̇3 unbounded
+    a = math.radians(100)
+    p = (1.6 + (17.4 - 1e-9) * math.cos(a), (17.4 - 1e-9) * math.sin(a), 0.0)
+    J, dist = fb3.matrix("jacobian", p)
+    assert dist == 0.0 and np.abs(J).max() > 1e3
+    Ji, _ = fb3.matrix("inverse_jacobian", p)
+    assert np.linalg.svd(Ji, compute_uv=False)[-1] < 1e-3

@@ -48,6 +48,9 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("--list", action="store_true", help="list the reproductions")
     rp.add_argument("--json", action="store_true")
     rp.add_argument("--plots", metavar="DIR", help="write the reproduction's figures (PNG) here")
+    rp.add_argument("--quick", action="store_true", help="the smaller variants used by the test suite (where they exist)")
+    rp.add_argument("--markdown", metavar="FILE", nargs="?", const="docs/reproduction.md",
+                    help="also write the report as Markdown (default docs/reproduction.md)")
     b = sub.add_parser("bench", help="kernel and study benchmarks")
     b.add_argument("--json", action="store_true")
     b.add_argument("--quick", action="store_true", help="small sizes (smoke test)")
@@ -145,7 +148,19 @@ def _reproduce(args, out: Console) -> int:
                 out.print(f"{k:12s} {title}")
         return 0
     ids = list(REPRODUCTIONS) if args.id == "all" else [args.id]
-    reps = [reproduce(i) for i in ids]
+    reps = []
+    for i in ids:
+        if not args.json:
+            out.print(f"[dim]running {i}…[/]")
+        reps.append(reproduce(i, quick=args.quick))
+    if args.markdown:
+        from pathlib import Path
+
+        from isocull.reproduce import markdown
+
+        cmd = "isocull reproduce " + args.id + (" --quick" if args.quick else "") + " --markdown"
+        Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.markdown).write_text(markdown(reps, cmd), encoding="utf-8")
     plots: list[str] = []
     if args.plots:
         from isocull.plots import reproduction_figures
@@ -157,7 +172,7 @@ def _reproduce(args, out: Console) -> int:
         print(json.dumps(json_safe(payload)))
         return 0 if all(not r.unexplained for r in reps) else 1
     for rep in reps:
-        t = Table(title=f"{rep.id}: {rep.title}")
+        t = Table(title=f"{rep.id}: {rep.title}" + (" (quick)" if rep.quick else "") + f" — {rep.seconds:.0f} s")
         for h in ("quantity", "thesis", "ours", "tolerance", "match"):
             t.add_column(h)
         for r in rep.rows:
@@ -173,6 +188,8 @@ def _reproduce(args, out: Console) -> int:
             out.print(f"note: {n}")
     for p in plots:
         out.print(f"wrote {p}")
+    if args.markdown:
+        out.print(f"wrote {args.markdown}")
     return 0 if all(not r.unexplained for r in reps) else 1
 
 

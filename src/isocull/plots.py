@@ -227,16 +227,18 @@ def _fig_4_6_4_7(rep, d: Path) -> list[Path]:
 def _fig_5_7(rep, d: Path) -> list[Path]:
     c = rep.data["curves"]
     r = np.array(c["r"])
+    B = c["best"]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), dpi=120, sharex=True)
-    for key, m, name in (("out", "o-", "branch (+1, −1): elbow-out for r > 0"), ("in", "s--", "branch (−1, +1): elbow-in for r > 0")):
-        a1.plot(r, [p["gii"] for p in c[key]], m, ms=3, label=name)
+    a1.plot(r, [b["gii"] for b in B], "-", color="0.6", lw=1)
+    for name, col in (("elbow-out", "C0"), ("elbow-in", "C1"), ("M", "C2")):
+        m = [b["posture"] == name for b in B]
+        a1.plot(r[m], [b["gii"] for b, k in zip(B, m) if k], "o", ms=3, color=col, label=name)
     a1.set_ylabel("kinematic GII")
     a1.legend(fontsize=8)
     a1.grid(alpha=0.3)
-    a1.set_title("Fig 5.7: five-bar optimum vs workspace distance r (Table 5.2 space)")
-    best = [max(a, b, key=lambda q: q["gii"]) for a, b in zip(c["out"], c["in"])]
+    a1.set_title("Fig 5.7: five-bar optimum vs workspace distance r (Table 5.2 space, θ3, θ5 ∈ [0, π])", fontsize=9)
     for k, m in (("l1", "o-"), ("l2", "s-"), ("l3", "^-")):
-        a2.plot(r, [b[k] for b in best], m, ms=3, label={"l1": "l1", "l2": "l2,5", "l3": "l3,4"}[k])
+        a2.plot(r, [b[k] for b in B], m, ms=2, lw=1, label={"l1": "l1", "l2": "l2,5", "l3": "l3,4"}[k])
     a2.set_ylabel("optimum link lengths (cm)")
     a2.set_xlabel("r (cm)")
     a2.legend(fontsize=8)
@@ -248,7 +250,75 @@ def _fig_5_7(rep, d: Path) -> list[Path]:
     return [p]
 
 
-_FIGURES = {"fig-3.3": _fig_3_4, "fig-5.2": _fig_5_2_to_5_5, "sec-4.3": _fig_4_3_4_4, "sec-4.4": _fig_4_6_4_7, "fig-5.7": _fig_5_7}
+def _draw_five_bar(ax, o: dict, title: str) -> None:
+    """The five-bar (l2 = l5, l3 = l4) in the middle pose of its w × w workspace at (0, r)."""
+    l1, a, c, r = o["l1"], o["l2"], o["l3"], o["r"]
+    lft, rgt = o.get("left", 1.0), o.get("right", -1.0)
+    ax.add_patch(plt.Rectangle((-5, r - 5), 10, 10, fill=False, ls=":", color="C2"))
+    for px, py in ((0.0, r), (-5.0, r - 5.0), (5.0, r + 5.0)):
+        pts = []
+        for bx, s in ((-l1, lft), (l1, rgt)):
+            dx, dy = px - bx, py
+            d = float(np.hypot(dx, dy))
+            phi = np.arctan2(dy, dx) + s * np.arccos(np.clip((a * a - c * c + d * d) / (2 * a * d), -1, 1))
+            pts.append([(bx, 0.0), (bx + a * np.cos(phi), a * np.sin(phi)), (px, py)])
+        alpha = 1.0 if (px, py) == (0.0, r) else 0.25
+        for arm in pts:
+            xs, ys = zip(*arm)
+            ax.plot(xs, ys, "o-", color="k", lw=2, ms=3, alpha=alpha)
+    ax.plot([-l1, l1], [0, 0], "s", color="C3", ms=7)
+    ax.set_aspect("equal")
+    ax.set_title(title, fontsize=8)
+    ax.grid(alpha=0.3)
+
+
+def _table_5_3(rep, d: Path) -> list[Path]:
+    a = rep.data["A"]
+    t = rep.data["t"]
+    curve = rep.data["curve"]
+    fig, (a0, a1, a2) = plt.subplots(1, 3, figsize=(11, 3.8), dpi=120, gridspec_kw={"width_ratios": [1.6, 1, 1]})
+    r = np.array(curve["r"])
+    a0.plot(r, rep.data["a_values"], "-", lw=1)
+    a0.axvline(a.optimum["r"], color="C3", ls=":", lw=1)
+    a0.set_xlabel("r (cm)")
+    a0.set_ylabel("inertia index (5.27) of the Fig 5.7 optimum")
+    a0.set_title(f"space A: optimum r = {a.optimum['r']:g}, index {a.value:.3f} (t = {t:.2e} cm)", fontsize=8)
+    a0.grid(alpha=0.3)
+    _draw_five_bar(a1, a.optimum, f"A: l1 = {a.optimum['l1']:g}, l2,5 = {a.optimum['l2']:g}, l3,4 = {a.optimum['l3']:g}, "
+                   f"r = {a.optimum['r']:g}")
+    b = rep.data["B"].optimum
+    _draw_five_bar(a2, b, f"B (ours): l1 = {b['l1']:g}, l2,5 = {b['l2']:g}, l3,4 = {b['l3']:g}, r = {b['r']:g}")
+    p = d / "table-5.3.png"
+    fig.tight_layout()
+    fig.savefig(p)
+    plt.close(fig)
+    return [p]
+
+
+def _fig_5_8(rep, d: Path) -> list[Path]:
+    m = rep.data["maps"]
+    X, Y = np.meshgrid(m["u"], m["v"])
+    fig = plt.figure(figsize=(10, 4.4), dpi=120)
+    for k, (key, name, unit) in enumerate((("jacobian", "Jacobian J (A.52)", "rad/cm"), ("mass", "mass matrix D (A.58)", "g, fitted t"))):
+        ax = fig.add_subplot(1, 2, k + 1, projection="3d")
+        S = m[key]
+        ax.plot_surface(X, Y, S[0], color="C0", alpha=0.8, linewidth=0, shade=True)
+        ax.plot_surface(X, Y, S[1], color="C3", alpha=0.5, linewidth=0, shade=True)
+        ax.set_xlabel("x (cm)", fontsize=8)
+        ax.set_ylabel("y (cm)", fontsize=8)
+        ax.set_zlabel(f"σ ({unit})", fontsize=8)
+        ax.set_title(f"{name}: σ_min (blue) and σ_max (red)", fontsize=9)
+        ax.tick_params(labelsize=7)
+    fig.suptitle("Fig 5.8: solution A (l1 = 1.6, l2,5 = 7.6, l3,4 = 9.8, r = 10.4), elbow-out", fontsize=9)
+    p = d / "fig-5.8.png"
+    fig.tight_layout()
+    fig.savefig(p)
+    plt.close(fig)
+    return [p]
+
+
+_FIGURES = {"fig-3.3": _fig_3_4, "fig-5.2": _fig_5_2_to_5_5, "sec-4.3": _fig_4_3_4_4, "sec-4.4": _fig_4_6_4_7, "fig-5.7": _fig_5_7,
+            "table-5.3": _table_5_3, "fig-5.8": _fig_5_8}
 
 
 def reproduction_figures(rep, out_dir: str | Path) -> list[str]:

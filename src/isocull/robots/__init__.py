@@ -10,6 +10,7 @@ from __future__ import annotations
 from isocull.errors import RobotNotFound
 from isocull.robots.base import MatrixSpec, Robot, RobotBase
 from isocull.robots.five_bar import FiveBar
+from isocull.robots.five_bar_3dof import FiveBar3
 from isocull.robots.planar_elbow import PlanarElbow, margin_forearm
 from isocull.robots.planar_parallel import PlanarParallel
 from isocull.robots.planar_rpr import PlanarRPR
@@ -18,6 +19,7 @@ from isocull.robots.planar_rrr import PlanarRRR
 
 __all__ = [
     "FiveBar",
+    "FiveBar3",
     "MatrixSpec",
     "PlanarElbow",
     "PlanarParallel",
@@ -62,3 +64,4 @@ register(PlanarRRR)
 register(PlanarRPR)
 register(PlanarParallel)
 register(FiveBar)
+register(FiveBar3)

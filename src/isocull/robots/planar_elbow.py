@@ -20,7 +20,7 @@ from numba import njit
 
 from isocull.robots.base import MatrixSpec, RobotBase
 
-__all__ = ["PlanarElbow", "ik_2r", "margin_forearm"]
+__all__ = ["PlanarElbow", "add_congruence_inv_2x2", "add_task_mass_2r", "ik_2r", "jacobian_2r", "margin_forearm"]
 
 
 def margin_forearm(l1: float, x_max: float, y: float, K: float) -> float:
@@ -60,6 +60,48 @@ def jacobian_2r(l1, l2, q1, q2, out):
     out[0, 1] = -l2 * s12
     out[1, 0] = l1 * c1 + l2 * c12
     out[1, 1] = l2 * c12
+
+
+@njit(cache=True, error_model="numpy")
+def add_congruence_inv_2x2(a, b, c, d, M00, M01, M11, out):
+    """Add J⁻ᵀ M J⁻¹ into ``out`` for J = [[a, b], [c, d]] and symmetric M = [[M00, M01], [M01, M11]].
+
+    A singular J (det = 0: a stretched or folded arm) gives an infinite matrix, which the
+    engine counts as singular.
+    """
+    det = a * d - b * c
+    if det == 0.0:
+        out[0, 0] = math.inf
+        out[0, 1] = math.inf
+        out[1, 0] = math.inf
+        out[1, 1] = math.inf
+        return
+    i00 = d / det
+    i01 = -b / det
+    i10 = -c / det
+    i11 = a / det
+    t00 = M00 * i00 + M01 * i10  # T = M J⁻¹
+    t01 = M00 * i01 + M01 * i11
+    t10 = M01 * i00 + M11 * i10
+    t11 = M01 * i01 + M11 * i11
+    out[0, 0] += i00 * t00 + i10 * t10
+    out[0, 1] += i00 * t01 + i10 * t11
+    out[1, 0] += i01 * t00 + i11 * t10
+    out[1, 1] += i01 * t01 + i11 * t11
+
+
+@njit(cache=True, error_model="numpy")
+def add_task_mass_2r(l1, l2, q1, q2, M00, M01, M11, out):
+    """Add the end-point inertia J⁻ᵀ M J⁻¹ of a 2R arm at (q1, q2) into ``out`` (A.73).
+
+    M is the joint-space mass matrix in the coordinates of :func:`jacobian_2r` (q2 relative
+    to link 1).
+    """
+    s1 = math.sin(q1)
+    c1 = math.cos(q1)
+    s12 = math.sin(q1 + q2)
+    c12 = math.cos(q1 + q2)
+    add_congruence_inv_2x2(-l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12, M00, M01, M11, out)
 
 
 @njit(cache=True, error_model="numpy")

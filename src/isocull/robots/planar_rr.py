@@ -20,7 +20,7 @@ from typing import ClassVar
 from numba import njit
 
 from isocull.robots.base import MatrixSpec, RobotBase
-from isocull.robots.planar_elbow import ik_2r, jacobian_2r
+from isocull.robots.planar_elbow import add_task_mass_2r, ik_2r, jacobian_2r
 
 __all__ = ["PlanarRR"]
 
@@ -61,35 +61,15 @@ def _mass(p, x, out):
     dist, q1, q2 = ik_2r(l1, l2, x[0], x[1], p[4])
     if dist > 0.0:
         return dist
-    # J⁻¹ of the 2R Jacobian, then D = J⁻ᵀ M J⁻¹ (A.73)
-    s1 = math.sin(q1)
-    c1 = math.cos(q1)
-    s12 = math.sin(q1 + q2)
-    c12 = math.cos(q1 + q2)
-    a = -l1 * s1 - l2 * s12
-    b = -l2 * s12
-    c = l1 * c1 + l2 * c12
-    d = l2 * c12
-    det = a * d - b * c  # = l1 l2 sin q2
-    i00 = d / det
-    i01 = -b / det
-    i10 = -c / det
-    i11 = a / det
     m1 = p[3] + p[2] * (l1 + l2) / 2.0
     m2 = p[2] * l2 / 2.0
     c2 = math.cos(q2)
-    M00 = l2 * l2 * m2 + 2.0 * l1 * l2 * m2 * c2 + l1 * l1 * (m1 + m2)
-    M01 = l2 * l2 * m2 + l1 * l2 * m2 * c2
-    M11 = l2 * l2 * m2
-    # T = M J⁻¹
-    t00 = M00 * i00 + M01 * i10
-    t01 = M00 * i01 + M01 * i11
-    t10 = M01 * i00 + M11 * i10
-    t11 = M01 * i01 + M11 * i11
-    out[0, 0] = i00 * t00 + i10 * t10
-    out[0, 1] = i00 * t01 + i10 * t11
-    out[1, 0] = i01 * t00 + i11 * t10
-    out[1, 1] = i01 * t01 + i11 * t11
+    out[0, 0] = 0.0
+    out[0, 1] = 0.0
+    out[1, 0] = 0.0
+    out[1, 1] = 0.0
+    add_task_mass_2r(l1, l2, q1, q2, l2 * l2 * m2 + 2.0 * l1 * l2 * m2 * c2 + l1 * l1 * (m1 + m2),
+                     l2 * l2 * m2 + l1 * l2 * m2 * c2, l2 * l2 * m2, out)  # D = J⁻ᵀ M J⁻¹ (A.73)
     return 0.0
 
 
