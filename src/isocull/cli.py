@@ -177,7 +177,8 @@ def _reproduce(args, out: Console) -> int:
             t.add_column(h)
         for r in rep.rows:
             t.add_row(r["quantity"], _fmt(r["thesis"]), _fmt(r["ours"]), _fmt(r["tolerance"]),
-                      "[green]yes[/]" if r["match"] else ("[yellow]no (explained)[/]" if r.get("explanation") else "[red]NO[/]"))
+                      (("[green]yes (near-tie)[/]" if r.get("explanation") else "[green]yes[/]") if r["match"]
+                       else ("[yellow]no (explained)[/]" if r.get("explanation") else "[red]NO[/]")))
         for r in rep.reported:
             t.add_row(r["quantity"], "—", _fmt(r["ours"]), "—", r["note"] or "reported")
         out.print(t)

@@ -80,13 +80,14 @@ def markdown(reps: Sequence[Reproduction], command: str) -> str:
     for r in reps:
         out += ["", f"## {r.id}: {r.title}", "", "| quantity | thesis | ours | tolerance | match |", "|---|---|---|---|---|"]
         for x in r.rows:
-            status = "yes" if x["match"] else ("no (explained)" if x.get("explanation") else "**NO**")
+            status = (("yes (near-tie, see below)" if x.get("explanation") else "yes") if x["match"]
+                      else ("no (explained)" if x.get("explanation") else "**NO**"))
             out.append(f"| {_cell(x['quantity'])} | {_cell(x['thesis'])} | {_cell(x['ours'])} | {_cell(x['tolerance'])} | {status} |")
         for x in r.reported:
             out.append(f"| {_cell(x['quantity'])} | — | {_cell(x['ours'])} | — | {_cell(x['note'] or 'reported')} |")
         ex = [x for x in r.rows if x.get("explanation")]
         if ex:
-            out += ["", "Differences:", ""] + [f"- {x['quantity']}: {x['explanation']}" for x in ex]
+            out += ["", "Differences and near-ties:", ""] + [f"- {x['quantity']}: {x['explanation']}" for x in ex]
         if r.notes:
             out += ["", "Conventions and notes:", ""] + [f"- {n}" for n in r.notes]
     return "\n".join(out) + "\n"

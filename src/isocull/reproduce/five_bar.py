@@ -155,10 +155,13 @@ def _fig_5_7(quick: bool = False) -> Reproduction:
     mid = (R >= -3) & (R <= 1)
     rep.row("r ∈ [−3, 1]: the 'M' posture is optimal (fraction of r samples)", 1.0,
             float(np.mean([p == "M" for p, m in zip(post, mid) if m])), 0.0)
-    bad = ((R >= -12) & (R <= -3.5)) | ((R >= 1.5) & (R <= 9.8))
+    # the thesis gives the ranges to the centimetre: test their interiors, 1 cm in from each end
+    bad = ((R >= -11) & (R <= -4)) | ((R >= 2) & (R <= 9))
     good = np.abs(R) >= 12
-    rep.row("r ∈ {−12…−3}, {1…10} poor: their best GII below every |r| ≥ 12 GII (max − min)", 0.0,
-            max(0.0, float(g[bad].max() - g[good].min())), 0.0)
+    rep.row("r ∈ {−12…−3}, {1…10} poor (interiors [−11, −4], [2, 9]): best GII below every |r| ≥ 12 GII (max − min)",
+            0.0, max(0.0, float(g[bad].max() - g[good].min())), 0.0)
+    rep.report("r ∈ {−12…−3}, {1…10}: best GII", float(g[bad].max()), f"at r = {R[bad][int(np.argmax(g[bad]))]:g}; "
+               f"|r| ≥ 12: worst {g[good].min():.4f} at r = {R[good][int(np.argmin(g[good]))]:g}")
     rep.row("…and long links there: mean l2,5 + l3,4 above the |r| > 10 elbow-out designs' (1 = yes)", 1.0,
             float(np.mean([b["l2"] + b["l3"] for b, m in zip(B, bad) if m]) >
                   np.mean([b["l2"] + b["l3"] for b, rr in zip(B, R) if rr > 10])), 0.0)

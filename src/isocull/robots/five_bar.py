@@ -41,7 +41,7 @@ from numba import njit
 from isocull.robots.base import MatrixSpec, RobotBase
 from isocull.robots.planar_elbow import add_congruence_inv_2x2
 
-__all__ = ["FiveBar", "five_bar_point", "tube_sizing"]
+__all__ = ["FiveBar", "annulus_gap", "five_bar_point", "tube_sizing"]
 
 RHO_2024_T4 = 2.768  # g/cm³ (A.62)
 E_2024_T4 = 2.758e11  # g/(cm s²) (A.62)
@@ -69,16 +69,26 @@ def five_bar_point(p, x):
 
 
 @njit(cache=True, error_model="numpy")
+def annulus_gap(a, c, d):
+    """Distance of a point at distance d from an arm's base to the arm's reachable annulus
+    [|a − c|, a + c] (proximal a, distal c); 0 inside it."""
+    if d > a + c:
+        return d - (a + c)
+    if d < abs(a - c):
+        return abs(a - c) - d
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
 def _arm_row(bx, a, c, px, py, sigma, out, row):
     """Fill out[row] with ∂φ/∂(x, y) of one arm; return the distance outside its annulus (0 inside)."""
     dx = px - bx
     dy = py
     d2 = dx * dx + dy * dy
     d = math.sqrt(d2)
-    if d > a + c:
-        return d - (a + c)
-    if d < abs(a - c):
-        return abs(a - c) - d
+    gap = annulus_gap(a, c, d)
+    if gap > 0.0:
+        return gap
     num = a * a - c * c + d2
     root = 4.0 * a * a * d2 - num * num  # (2ad)² (1 − u²)
     if root < 0.0:
@@ -112,10 +122,9 @@ def _add_arm_mass(bx, a, c, px, py, sigma, m, rt, rod, out):
     dy = py
     d2 = dx * dx + dy * dy
     d = math.sqrt(d2)
-    if d > a + c:
-        return d - (a + c)
-    if d < abs(a - c):
-        return abs(a - c) - d
+    gap = annulus_gap(a, c, d)
+    if gap > 0.0:
+        return gap
     h1 = (a * a - c * c + d2) / (2.0 * d)
     h2 = math.sqrt(max(a * a - h1 * h1, 0.0))
     ux = dx / d

@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit
 
 from isocull.robots.base import MatrixSpec, RobotBase
-from isocull.robots.five_bar import _arm_row
+from isocull.robots.five_bar import _arm_row, annulus_gap
 
 __all__ = ["FiveBar3", "assembly_of", "direct_kinematics_3dof", "inverse_kinematics_3dof"]
 
@@ -44,10 +44,9 @@ def _arm_angle(bx, a, c, px, py, sigma):
     """(distance outside the annulus, actuator angle φ) of one planar arm (σ: branch)."""
     dx = px - bx
     d = math.sqrt(dx * dx + py * py)
-    if d > a + c:
-        return d - (a + c), 0.0
-    if d < abs(a - c):
-        return abs(a - c) - d, 0.0
+    gap = annulus_gap(a, c, d)
+    if gap > 0.0:
+        return gap, 0.0
     u = min(1.0, max(-1.0, (a * a - c * c + d * d) / (2.0 * a * d)))
     return 0.0, math.atan2(py, dx) + sigma * math.acos(u)
 
