@@ -105,9 +105,12 @@ def build_kernels(matrix_kernel) -> Kernels:
         return _CACHE[key]
     mk = matrix_kernel
 
-    @njit(error_model="numpy")
-    def decode(d, ctx, p, sjv, stk):
-        slots, sizes, offs, vals, template, poses, sj_slot, sj_fixed, T, st, ip, fp, code, consts = ctx
+    # The per-pair helpers take the arrays of ctx, not ctx: reading an array out of a tuple
+    # costs an atomic reference-count update, which inside the hot loops made the two
+    # threads fight over the same cache lines (measured: 2× slower, 1.2× scaling). The loops
+    # unpack ctx once per chunk; the helpers are inlined into them.
+    @njit(error_model="numpy", inline="always")
+    def decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p, sjv, stk):
         for i in range(template.shape[0]):
             p[i] = template[i]
         r = d
@@ -116,19 +119,19 @@ def build_kernels(matrix_kernel) -> Kernels:
             r //= sizes[k]
             p[slots[k]] = vals[offs[k] + i]
         ok = run_program(code, consts, p, stk)
-        conv = ip[I_CONV]
         for j in range(sj_slot.shape[0]):
             s = p[sj_slot[j]] if sj_slot[j] >= 0 else sj_fixed[j]
             sjv[j] = s if conv == 0 else 1.0 / s
         return ok
 
     @njit(error_model="numpy")
-    def pair(p, sjv, x, ctx, G, Gs, Tx, A, dg, of):
+    def decode(d, ctx, p, sjv, stk):
+        slots, sizes, offs, vals, template, poses, sj_slot, sj_fixed, T, st, ip, fp, code, consts = ctx
+        return decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, ip[I_CONV], code, consts, p, sjv, stk)
+
+    @njit(error_model="numpy", inline="always")
+    def pair_a(p, sjv, x, ip, fp, T, st, G, Gs, Tx, A, dg, of):
         """(v0, v1, code): (σ_min, σ_max) for the GII, (s, 0) for a local index; code 0/1/2."""
-        ip = ctx[10]
-        fp = ctx[11]
-        T = ctx[8]
-        st = ctx[9]
         m = ip[I_M]
         n = ip[I_N]
         kind = ip[I_INDEX]
@@ -199,6 +202,10 @@ def build_kernels(matrix_kernel) -> Kernels:
         return 1.0 / (1.0 + smax), 0.0, 0
 
     @njit(error_model="numpy")
+    def pair(p, sjv, x, ctx, G, Gs, Tx, A, dg, of):
+        return pair_a(p, sjv, x, ctx[10], ctx[11], ctx[8], ctx[9], G, Gs, Tx, A, dg, of)
+
+    @njit(error_model="numpy")
     def _scratch(ctx):
         T = ctx[8]
         k = max(T.shape[0], 1)
@@ -241,8 +248,12 @@ def build_kernels(matrix_kernel) -> Kernels:
             per = (cnt + nchunk - 1) // nchunk
             for c in prange(nchunk):
                 G, Gs, Tx, A, dg, of = _scratch(ctx)
+                ip, fp, T, st = ctx[10], ctx[11], ctx[8], ctx[9]
+                xv = np.empty(poses.shape[1])
                 for t in range(c * per, min(cnt, (c + 1) * per)):
-                    a, b, code = pair(p0, sjv0, poses[start + t], ctx, G, Gs, Tx, A, dg, of)
+                    for q in range(xv.shape[0]):
+                        xv[q] = poses[start + t, q]
+                    a, b, code = pair_a(p0, sjv0, xv, ip, fp, T, st, G, Gs, Tx, A, dg, of)
                     v0[t] = a
                     v1[t] = b
                     cd[t] = code
@@ -298,6 +309,15 @@ def build_kernels(matrix_kernel) -> Kernels:
             p = np.empty(template.shape[0])
             sjv = np.empty(max(ctx[6].shape[0], 1))
             stk = np.empty(STACK)
+            slots, sizes, offs, vals, _tp, _ps, sj_slot, sj_fixed, T, st, ip, fp, code_, consts = ctx
+            code_ = code_.copy()  # thread-local: run_program is a call, and a call's array
+            consts = consts.copy()  # arguments get reference counts (shared ones contend)
+            conv = ip[I_CONV]
+            xva = np.empty(poses.shape[1])
+            xvb = np.empty(poses.shape[1])
+            for q in range(xva.shape[0]):
+                xva[q] = poses[xa, q]
+                xvb[q] = poses[xb, q] if xb >= 0 else 0.0
             present = 0
             culled = 0
             evals = 0
@@ -311,15 +331,14 @@ def build_kernels(matrix_kernel) -> Kernels:
                 present += 1
                 if d == inc:
                     continue
-                decode(d, ctx, p, sjv, stk)
+                decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
                 u = ub[d]
                 l = lb[d] if kind == INDEX_GII else np.float32(0.0)
                 dead = False
                 for w in range(2):
-                    xi = xa if w == 0 else xb
                     if w == 1 and (xb < 0 or xb == xa):
                         break
-                    a, b, code = pair(p, sjv, poses[xi], ctx, G, Gs, Tx, A, dg, of)
+                    a, b, code = pair_a(p, sjv, xva if w == 0 else xvb, ip, fp, T, st, G, Gs, Tx, A, dg, of)
                     evals += 1
                     if code == 1:
                         nu += 1
@@ -386,8 +405,12 @@ def build_kernels(matrix_kernel) -> Kernels:
             stk = np.empty(STACK)
             cnt = 0
             first = -1
+            slots, sizes, offs, vals, _tp, _ps, sj_slot, sj_fixed, T, st, ip, fp, code_, consts = ctx
+            code_ = code_.copy()  # thread-local: run_program is a call, and a call's array
+            consts = consts.copy()  # arguments get reference counts (shared ones contend)
+            conv = ip[I_CONV]
             for d in range(start + c * per, min(end, start + (c + 1) * per)):
-                ok = decode(d, ctx, p, sjv, stk)
+                ok = decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
                 alive[d] = 1 if ok else 0
                 if ok:
                     cnt += 1
@@ -424,15 +447,22 @@ def build_kernels(matrix_kernel) -> Kernels:
             p = np.empty(template.shape[0])
             sjv = np.empty(max(ctx[6].shape[0], 1))
             stk = np.empty(STACK)
+            slots, sizes, offs, vals, _tp, _ps, sj_slot, sj_fixed, T, st, ip, fp, code_, consts = ctx
+            code_ = code_.copy()  # thread-local: run_program is a call, and a call's array
+            consts = consts.copy()  # arguments get reference counts (shared ones contend)
+            conv = ip[I_CONV]
+            xv = np.empty(poses.shape[1])
             for d in range(start + c * per, min(end, start + (c + 1) * per)):
-                if not decode(d, ctx, p, sjv, stk):
+                if not decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk):
                     values[d - start] = np.nan
                     continue
                 r_ok[c] += 1
                 lo = math.inf
                 hi = -math.inf
                 for xi in range(M):
-                    a, b, code = pair(p, sjv, poses[xi], ctx, G, Gs, Tx, A, dg, of)
+                    for q in range(xv.shape[0]):
+                        xv[q] = poses[xi, q]
+                    a, b, code = pair_a(p, sjv, xv, ip, fp, T, st, G, Gs, Tx, A, dg, of)
                     if code == 1:
                         r_nu[c] += 1
                     elif code == 2:
