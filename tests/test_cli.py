@@ -128,3 +128,6 @@ def test_bench_quick_json(capsys):
     assert all(k["ratio"] > 0 for k in b["kernels"])
     for s in b["studies"]:
         assert {"id", "N", "M", "evaluations", "exhaustive", "wall_s", "compile_s", "state_bytes_per_design"} <= set(s)
+    e = b["engine"]
+    assert e["designs"] == 20_000 and e["poses"] == 5151
+    assert all(e[k] > 0 for k in ("sweep_ns_per_design", "exhaustive_ns_per_pair", "sweep_ns_per_design_1thread"))

@@ -354,3 +354,21 @@ def test_five_bar_3dof_reduces_to_the_planar_linkage_and_is_singular_where_expec
     assert dist == 0.0 and np.abs(J).max() > 1e3
     Ji, _ = fb3.matrix("inverse_jacobian", p)
     assert np.linalg.svd(Ji, compute_uv=False)[-1] < 1e-3
+
+
+def test_five_bar_3dof_distal_links_collinear_is_a_forward_singularity():
+    """Fig 7.3's pantograph singularity: with both distal links on one line the linkage gains a motion,
+    so J (q̇ = J ẋ) loses rank and the thesis's J⁻¹ = J'' T blows up through V (A.40)'s zero denominator."""
+    from isocull.robots import FiveBar3
+
+    fb = FiveBar3(1.0, 8.0, 5.0, 5.0, 8.0)  # elbows at (±5, √48) with the end point between them
+    x = (0.0, math.sqrt(48.0), 0.0)
+    J, dist = fb.matrix("jacobian", x)
+    assert dist == 0.0
+    s = np.linalg.svd(J, compute_uv=False)
+    assert s[-1] / s[0] < 1e-6
+    Ji, _ = fb.matrix("inverse_jacobian", x)
+    assert not np.all(np.isfinite(Ji)) or np.abs(Ji).max() > 1e6
+    J2, _ = fb.matrix("jacobian", (0.0, math.sqrt(48.0) + 1.0, 0.0))  # away from it: well conditioned
+    s2 = np.linalg.svd(J2, compute_uv=False)
+    assert s2[-1] / s2[0] > 1e-2

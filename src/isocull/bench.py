@@ -3,7 +3,9 @@
 * kernels: σ_min/σ_max evaluations per second of the compiled kernel vs numpy's
   batched ``svd(compute_uv=False)`` on the same random matrices;
 * studies: culling effort and time on shipped studies, with the exhaustive count
-  N×M as the baseline (running it would take hours: rr-mass-fine is 1.5·10¹¹ pairs).
+  N×M as the baseline (running it would take hours: rr-mass-fine is 1.5·10¹¹ pairs);
+* engine: the compiled loops' cost per design (a design sweep at one pose) and per pair
+  (exhaustive search) on the five-bar Table 5.2 space, on all threads and on one.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from isocull.cull import CullingSolver
 from isocull.reproduce import study_path
 from isocull.study import Problem, load_study
 
-__all__ = ["bench_kernels", "bench_studies", "run_bench"]
+__all__ = ["bench_engine", "bench_kernels", "bench_studies", "run_bench"]
 
 _SIZES = {"2x2": (2, 2, 1_000_000), "3x3": (3, 3, 500_000), "6x6": (6, 6, 200_000)}
 
@@ -92,6 +94,43 @@ def bench_studies(ids: tuple[str, ...] = ("rr-mass-fine", "table-4.1-row1", "fig
     return rows
 
 
+def bench_engine(repeats: int = 3, designs: int | None = None) -> dict[str, Any]:
+    """ns per design of ``design_sweep`` (one pose, nothing culled) and ns per pair of ``exhaustive``.
+
+    The five-bar Table 5.2 space at r = 10.4 (1.2 M designs, M = 5151; fig-5.7's study).
+    ``designs`` limits the sweep (the quick smoke test).
+    """
+    import math
+
+    from isocull.reproduce.five_bar import _five_bar_52
+    from isocull.study import parse_study
+
+    problem = Problem.from_study(parse_study(_five_bar_52(10.4, 1.0, -1.0)))
+    k, ctx = problem.kernels, problem.ctx
+    N = problem.design.size if designs is None else min(designs, problem.design.size)
+    M = problem.workspace.points.shape[0]
+    ub = np.full(N, np.inf, dtype=np.float32)
+    lb = np.zeros(N, dtype=np.float32)
+    alive = np.zeros(N, dtype=np.uint8)
+    vals = np.empty(200)
+    k.init_alive(0, N, ctx, alive)
+    k.design_sweep(0, min(N, 100), ctx, ub, lb, alive, M // 2, -1, -math.inf, -1)  # compile
+    k.exhaustive(0, 2, ctx, vals)
+    row: dict[str, Any] = {"space": "five-bar Table 5.2, r = 10.4", "designs": N, "poses": M}
+    threads = numba.get_num_threads()
+    for label, nt in (("", threads), ("_1thread", 1)):
+        numba.set_num_threads(nt)
+        try:
+            k.init_alive(0, N, ctx, alive)
+            sweep = _best_rate(lambda: k.design_sweep(0, N, ctx, ub, lb, alive, M // 2, -1, -math.inf, -1), N, repeats)
+            pairs = _best_rate(lambda: k.exhaustive(0, vals.size, ctx, vals), vals.size * M, repeats)
+        finally:
+            numba.set_num_threads(threads)
+        row[f"sweep_ns_per_design{label}"] = 1e9 / sweep
+        row[f"exhaustive_ns_per_pair{label}"] = 1e9 / pairs
+    return row
+
+
 def run_bench(quick: bool = False) -> dict[str, Any]:
     """Everything ``isocull bench --json`` prints."""
     threads = numba.get_num_threads()
@@ -99,4 +138,5 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         "machine": {"cpus": os.cpu_count(), "numba_threads": threads, "numpy": np.__version__},
         "kernels": bench_kernels(repeats=2 if quick else 30, scale=0.05 if quick else 1.0),
         "studies": bench_studies(("table-4.1-row1", "fig-5.2") if quick else ("rr-mass-fine", "table-4.1-row1", "fig-5.2")),
+        "engine": bench_engine(repeats=1 if quick else 3, designs=20_000 if quick else None),
     }
