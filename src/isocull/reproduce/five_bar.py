@@ -93,12 +93,28 @@ def _five_bar_52(r: float, left: float, right: float, initial: dict | None = Non
     return st
 
 
+def elbows(o: dict[str, float], point: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Left and right elbow positions of a (l2 = l5, l3 = l4) design ``o`` at an end point."""
+    l1, a, c = o["l1"], o["l2"], o["l3"]
+    out = []
+    for bx, s in ((-l1, o.get("left", 1.0)), (l1, o.get("right", -1.0))):
+        dx, dy = point[0] - bx, point[1]
+        d = math.hypot(dx, dy)
+        phi = math.atan2(dy, dx) + s * math.acos(max(-1.0, min(1.0, (a * a - c * c + d * d) / (2 * a * d))))
+        out.append(np.array([bx + a * math.cos(phi), a * math.sin(phi)]))
+    return out[0], out[1]
+
+
 def posture(o: dict[str, float]) -> str:
-    """§5.3's names for a (+1, −1) design: "M" when the actuators lie outside the workspace's x range (l1 ≥ w/2),
-    else elbow-out above the actuator line (r > 0) and elbow-in below it."""
-    if o["l1"] >= PLACE["w"] / 2:
+    """§5.3's name for a design's shape at the workspace centre (0, r): "elbow-in" when the
+    arms cross (left elbow right of the right one), "M" when both elbows are above the end
+    point (the distal links point down), else "elbow-out"."""
+    el, er = elbows(o, (0.0, o["r"]))
+    if el[0] > er[0]:
+        return "elbow-in"
+    if el[1] > o["r"] and er[1] > o["r"]:
         return "M"
-    return "elbow-out" if o["r"] > 0 else "elbow-in"
+    return "elbow-out"
 
 
 def r_grid(quick: bool) -> list[float]:
@@ -175,8 +191,8 @@ def _fig_5_7(quick: bool = False) -> Reproduction:
         rep.report(f"r = {r:g} ({b['posture']}): GII", b["gii"], f"l1 = {b['l1']:g}, l2,5 = {b['l2']:g}, l3,4 = {b['l3']:g}")
     rep.notes.append(
         "Posture: §5.3 constrains the elbow angles θ3, θ5 ∈ [0, π], which is one branch pair, (left, right) = (+1, −1), "
-        "for every r; within it we call a design 'M' when l1 ≥ w/2 (actuators outside the workspace's x range), else "
-        "elbow-out (r > 0) or elbow-in (r < 0). The other branch pair (−1, +1) is the mirror image (r → −r) and its "
+        "for every r; within it we name the shape at the workspace centre: elbow-in when the arms cross, 'M' when both "
+        "elbows are above the end point, else elbow-out. The other branch pair (−1, +1) is the mirror image (r → −r) and its "
         "large-l1 designs with the elbows below the lines to the actuators are outside the thesis's constraint. Half "
         "workspace x ≥ 0 by the left/right symmetry. Each r starts from the previous r's optimum (§5.5's good first "
         "guess); the result does not depend on it."
