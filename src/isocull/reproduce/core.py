@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any
 
-from isocull.cull import exhaustive
-from isocull.study import Problem, parse_study
+from isocull.cull import cull
+from isocull.study import parse_study
 
 __all__ = ["Reproduction", "optimum_rows", "study_path", "value_of"]
 
@@ -53,12 +53,17 @@ class Reproduction:
 
 
 def value_of(study: dict, design: dict[str, float]) -> float:
-    """GII of one named design under ``study`` (exhaustive over the workspace)."""
+    """Index of one named design under ``study``, searched over the whole workspace.
+
+    A one-design cull: its only candidate's workspace search is never cut short (there is
+    no incumbent), so the value is the exhaustive one, and the engine's exhaustive loop
+    (≈ 7 s of compilation per robot matrix) is not needed.
+    """
     d = json.loads(json.dumps(study))
     d["design"]["axes"] = {k: {"values": [float(v)]} for k, v in design.items()}
     d["design"].pop("initial", None)
     d["search"] = {}
-    return exhaustive(Problem.from_study(parse_study(d))).value
+    return cull(parse_study(d)).value
 
 
 def optimum_rows(rep: Reproduction, label: str, ours: dict[str, float], value: float, thesis: dict[str, float],

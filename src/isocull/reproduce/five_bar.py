@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from isocull.cull import cull, exhaustive
-from isocull.reproduce.core import Reproduction
+from isocull.reproduce.core import Reproduction, value_of
 from isocull.result import Result
 from isocull.robots import FiveBar
 from isocull.study import Problem, parse_study
@@ -223,7 +223,7 @@ def _index_of(design: dict[str, float], matrix: str, t: float = 1.0, half: bool 
           "robot_parameters": {**fixed, "omega": OMEGA, "t": t} if matrix == "mass" else fixed,
           "design": {"axes": {"r": {"values": [design["r"]]}}},
           "workspace": {"axes": {"u": HALF_U if half else FULL_U, "v": V_AXIS}}}
-    return exhaustive(Problem.from_study(parse_study(st))).value
+    return value_of(st, {"r": design["r"]})
 
 
 def sigma_max_per_t(design: dict[str, float]) -> float:
