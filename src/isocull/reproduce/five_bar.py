@@ -301,7 +301,8 @@ def _table_5_3(quick: bool = False) -> Reproduction:
                          "match": bool(same or near)})
         if not same and near:
             rep.rows[-1]["explanation"] = (
-                f"near-tie: the thesis's design B scores {thesis_b_value:.4f} in our model, {b.value - thesis_b_value:.4f} "
+                f"near-tie: our optimum is the '{posture(ob)}' posture at r = {ob['r']:g}; the thesis's design B "
+                f"(elbow-in at r = −8.6) scores {thesis_b_value:.4f} in our model, {b.value - thesis_b_value:.4f} "
                 f"below our optimum {b.value:.4f} (σ_max {1 / thesis_b_value - 1:.4f} vs {1 / b.value - 1:.4f}, "
                 f"{100 * ((1 / thesis_b_value - 1) / (1 / b.value - 1) - 1):.1f} % more inertia)")
     rep.row("space B: inertia index of the optimum (Table 5.4 B)", INERTIA_B, b.value, 0.005)
@@ -325,8 +326,8 @@ def _table_5_3(quick: bool = False) -> Reproduction:
     )
     rep.notes.append(
         "Space A: r ∈ [−25, 25] step 0.2; at each r the Fig 5.7 optimum (fig-5.7). Space B: "
-        "l1 ∈ [0, 15], l2,5 and l3,4 ∈ [5, 30], r ∈ [−25, 25], step 0.2, posture (+1, −1) (elbow-out for r > 0, "
-        "elbow-in for r < 0); half workspace x ≥ 0."
+        "l1 ∈ [0, 15], l2,5 and l3,4 ∈ [5, 30], r ∈ [−25, 25], step 0.2, branch pair (+1, −1) (θ3, θ5 ∈ [0, π] as "
+        "in fig-5.7: elbow-out, 'M' or elbow-in by shape); half workspace x ≥ 0."
     )
     if quick:
         rep.notes.append("quick: Fig 5.7 curve at r step 2 plus 9.6…11.4 step 0.2; space B cut to l1, l2,5, l3,4 ≤ 10.")
