@@ -87,8 +87,6 @@ class Synthetic(RobotBase):
     k: float = 1.0
 
     name: ClassVar[str] = "synthetic"
-    parameters: ClassVar[tuple[str, ...]] = ("a", "b", "c", "mode", "k")
-    defaults: ClassVar[dict[str, float]] = {"a": 1.0, "b": 1.0, "c": 1.0, "mode": 0.0, "k": 1.0}
     pose: ClassVar[tuple[str, ...]] = ("u", "v")
     matrices: ClassVar[dict[str, MatrixSpec]] = {
         "m2": MatrixSpec(2, 2, _m2, "synthetic 2×2", "parallel"),

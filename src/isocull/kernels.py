@@ -206,6 +206,16 @@ def build_kernels(matrix_kernel) -> Kernels:
         return pair_a(p, sjv, x, ctx[10], ctx[11], ctx[8], ctx[9], G, Gs, Tx, A, dg, of)
 
     @njit(error_model="numpy")
+    def _chunk_arrays(ctx):
+        """ctx's arrays for one chunk of a loop, and the scaling convention.
+
+        code and consts are copied (thread-local): run_program is a call, a call's array
+        arguments get reference counts, and counts on shared arrays make the threads contend.
+        """
+        slots, sizes, offs, vals, _tp, _ps, sj_slot, sj_fixed, T, st, ip, fp, code, consts = ctx
+        return slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code.copy(), consts.copy(), ip[I_CONV]
+
+    @njit(error_model="numpy")
     def _scratch(ctx):
         T = ctx[8]
         k = max(T.shape[0], 1)
@@ -309,10 +319,7 @@ def build_kernels(matrix_kernel) -> Kernels:
             p = np.empty(template.shape[0])
             sjv = np.empty(max(ctx[6].shape[0], 1))
             stk = np.empty(STACK)
-            slots, sizes, offs, vals, _tp, _ps, sj_slot, sj_fixed, T, st, ip, fp, code_, consts = ctx
-            code_ = code_.copy()  # thread-local: run_program is a call, and a call's array
-            consts = consts.copy()  # arguments get reference counts (shared ones contend)
-            conv = ip[I_CONV]
+            slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
             xva = np.empty(poses.shape[1])
             xvb = np.empty(poses.shape[1])
             for q in range(xva.shape[0]):
@@ -405,10 +412,7 @@ def build_kernels(matrix_kernel) -> Kernels:
             stk = np.empty(STACK)
             cnt = 0
             first = -1
-            slots, sizes, offs, vals, _tp, _ps, sj_slot, sj_fixed, T, st, ip, fp, code_, consts = ctx
-            code_ = code_.copy()  # thread-local: run_program is a call, and a call's array
-            consts = consts.copy()  # arguments get reference counts (shared ones contend)
-            conv = ip[I_CONV]
+            slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
             for d in range(start + c * per, min(end, start + (c + 1) * per)):
                 ok = decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
                 alive[d] = 1 if ok else 0
@@ -447,10 +451,7 @@ def build_kernels(matrix_kernel) -> Kernels:
             p = np.empty(template.shape[0])
             sjv = np.empty(max(ctx[6].shape[0], 1))
             stk = np.empty(STACK)
-            slots, sizes, offs, vals, _tp, _ps, sj_slot, sj_fixed, T, st, ip, fp, code_, consts = ctx
-            code_ = code_.copy()  # thread-local: run_program is a call, and a call's array
-            consts = consts.copy()  # arguments get reference counts (shared ones contend)
-            conv = ip[I_CONV]
+            slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
             xv = np.empty(poses.shape[1])
             for d in range(start + c * per, min(end, start + (c + 1) * per)):
                 if not decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk):

@@ -62,19 +62,35 @@ class Robot(Protocol):
     matrices: ClassVar[Mapping[str, MatrixSpec]]
 
 
+class _FromFields:
+    """``parameters`` / ``defaults`` of a robot class, read off its dataclass fields (one source of truth)."""
+
+    def __init__(self, what: str) -> None:
+        self.what = what
+
+    def __get__(self, obj: object, cls: type) -> Any:
+        fs = fields(cls)  # type: ignore[arg-type]
+        if self.what == "parameters":
+            return tuple(f.name for f in fs)
+        return {f.name: f.default for f in fs}
+
+
 class RobotBase:
-    """Shared Python-side helpers; subclasses are frozen dataclasses with one field per parameter."""
+    """Shared Python-side helpers; subclasses are frozen dataclasses with one field per parameter.
+
+    The fields, in order, are the kernel's parameter vector and their defaults the robot's
+    defaults: ``parameters`` and ``defaults`` are derived from them.
+    """
 
     name: ClassVar[str]
-    parameters: ClassVar[tuple[str, ...]]
-    defaults: ClassVar[Mapping[str, float]]
+    parameters: ClassVar[tuple[str, ...]] = _FromFields("parameters")  # type: ignore[assignment]
+    defaults: ClassVar[Mapping[str, float]] = _FromFields("defaults")  # type: ignore[assignment]
     pose: ClassVar[tuple[str, ...]]
     matrices: ClassVar[Mapping[str, MatrixSpec]]
 
     def vector(self) -> NDArray[np.float64]:
         """Parameter vector in kernel order."""
-        vals = {f.name: getattr(self, f.name) for f in fields(self)}  # type: ignore[arg-type]
-        return np.array([float(vals[n]) for n in self.parameters])
+        return np.array([float(getattr(self, n)) for n in self.parameters])
 
     @classmethod
     def spec(cls, matrix: str) -> MatrixSpec:

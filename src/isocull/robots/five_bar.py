@@ -178,11 +178,6 @@ class FiveBar(RobotBase):
     rod: float = 0.0
 
     name: ClassVar[str] = "five-bar"
-    parameters: ClassVar[tuple[str, ...]] = ("l1", "l2", "l3", "l4", "l5", "r", "w", "gamma", "eta", "left", "right",
-                                              "omega", "t", "rod")
-    defaults: ClassVar[dict[str, float]] = {"l1": 1.5, "l2": 7.5, "l3": 9.5, "l4": 9.5, "l5": 7.5, "r": 10.0, "w": 10.0,
-                                            "gamma": math.pi / 2, "eta": 0.0, "left": 1.0, "right": -1.0,
-                                            "omega": 200.0 * math.pi, "t": 0.1, "rod": 0.0}
     pose: ClassVar[tuple[str, ...]] = ("u", "v")
     matrices: ClassVar[dict[str, MatrixSpec]] = {
         "jacobian": MatrixSpec(2, 2, _jacobian, "(q̇2, q̇3) = J (ẋ3, ẏ3) (A.42), (A.52)", "parallel"),

@@ -73,17 +73,15 @@ def _jacobian(p, x, out):
                 out[i, j] = math.inf
         return 0.0
     y, z = x[1], x[2]
-    planar = np.empty((2, 2))
-    _arm_row(-p[0], p[4], p[3], x[0], rho, p[5], planar, 0)
-    _arm_row(p[0], p[1], p[2], x[0], rho, p[6], planar, 1)
-    cy, sz = y / rho, z / rho  # ∂ρ/∂(y, z)
+    # rows 1, 2: the planar ∂(q2, q3)/∂(x, ρ) (A.52), then ∂ρ/∂(y, z) = (y, z)/ρ
+    _arm_row(-p[0], p[4], p[3], x[0], rho, p[5], out, 1)
+    _arm_row(p[0], p[1], p[2], x[0], rho, p[6], out, 2)
+    for k in (1, 2):
+        out[k, 2] = out[k, 1] * (z / rho)
+        out[k, 1] = out[k, 1] * (y / rho)
     out[0, 0] = 0.0
     out[0, 1] = -z / (rho * rho)
     out[0, 2] = y / (rho * rho)
-    for k in range(2):
-        out[k + 1, 0] = planar[k, 0]
-        out[k + 1, 1] = planar[k, 1] * cy
-        out[k + 1, 2] = planar[k, 1] * sz
     return 0.0
 
 
@@ -192,8 +190,6 @@ class FiveBar3(RobotBase):
     right: float = -1.0
 
     name: ClassVar[str] = "five-bar-3dof"
-    parameters: ClassVar[tuple[str, ...]] = ("l1", "l2", "l3", "l4", "l5", "left", "right")
-    defaults: ClassVar[dict[str, float]] = {"l1": 1.6, "l2": 7.6, "l3": 9.8, "l4": 9.8, "l5": 7.6, "left": 1.0, "right": -1.0}
     pose: ClassVar[tuple[str, ...]] = ("x", "y", "z")
     matrices: ClassVar[dict[str, MatrixSpec]] = {
         "jacobian": MatrixSpec(3, 3, _jacobian, "(q̇1, q̇2, q̇3) = J ẋ, from the IK (A.13)–(A.21)", "parallel"),

@@ -134,8 +134,6 @@ class PlanarElbow(RobotBase):
     elbow: float = 1.0
 
     name: ClassVar[str] = "planar-elbow"
-    parameters: ClassVar[tuple[str, ...]] = ("l1", "l2", "elbow")
-    defaults: ClassVar[dict[str, float]] = {"l1": 5.0, "l2": 4.0, "elbow": 1.0}
     pose: ClassVar[tuple[str, ...]] = ("x", "y")
     matrices: ClassVar[dict[str, MatrixSpec]] = {
         "jacobian": MatrixSpec(2, 2, _jacobian, "v = J q̇ (3.1)", "serial"),

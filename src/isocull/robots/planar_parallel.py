@@ -63,8 +63,6 @@ class PlanarParallel(RobotBase):
     theta0: float = 90.0
 
     name: ClassVar[str] = "planar-parallel"
-    parameters: ClassVar[tuple[str, ...]] = ("l1", "l2", "l3", "l4", "theta0")
-    defaults: ClassVar[dict[str, float]] = {"l1": 5.0, "l2": 5.0, "l3": 5.0, "l4": 20.0, "theta0": 90.0}
     pose: ClassVar[tuple[str, ...]] = ("x", "y", "theta")
     matrices: ClassVar[dict[str, MatrixSpec]] = {
         "jacobian": MatrixSpec(3, 3, _jacobian, "q̇ = J (ẋ, ẏ, θ̇) (A.66); f = Jᵀ τ (4.26)", "parallel"),

@@ -57,8 +57,6 @@ class PlanarRPR(RobotBase):
     l1: float = 2.0
 
     name: ClassVar[str] = "planar-rpr"
-    parameters: ClassVar[tuple[str, ...]] = ("l1",)
-    defaults: ClassVar[dict[str, float]] = {"l1": 2.0}
     pose: ClassVar[tuple[str, ...]] = ("x", "y", "theta")
     matrices: ClassVar[dict[str, MatrixSpec]] = {
         "jacobian": MatrixSpec(3, 3, _jacobian, "(ẋ, ẏ, θ̇) = J (q̇1, q̇2, q̇3) (A.75); (τ1, f2, τ3) = Jᵀ f (4.44)", "serial"),

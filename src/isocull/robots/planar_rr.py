@@ -84,8 +84,6 @@ class PlanarRR(RobotBase):
     elbow: float = 1.0
 
     name: ClassVar[str] = "planar-rr"
-    parameters: ClassVar[tuple[str, ...]] = ("l1", "l2", "m", "m_q", "elbow")
-    defaults: ClassVar[dict[str, float]] = {"l1": 8.0, "l2": 8.0, "m": 10.0, "m_q": 50.0, "elbow": 1.0}
     pose: ClassVar[tuple[str, ...]] = ("x", "y")
     matrices: ClassVar[dict[str, MatrixSpec]] = {
         "jacobian": MatrixSpec(2, 2, _jac, "v = J q̇ (A.67)", "serial"),

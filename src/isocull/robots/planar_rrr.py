@@ -82,8 +82,6 @@ class PlanarRRR(RobotBase):
     elbow: float = 1.0
 
     name: ClassVar[str] = "planar-rrr"
-    parameters: ClassVar[tuple[str, ...]] = ("l1", "l2", "l3", "elbow")
-    defaults: ClassVar[dict[str, float]] = {"l1": 6.0, "l2": 6.0, "l3": 2.0, "elbow": 1.0}
     pose: ClassVar[tuple[str, ...]] = ("x", "y", "theta")
     matrices: ClassVar[dict[str, MatrixSpec]] = {
         "jacobian": MatrixSpec(3, 3, _jacobian, "(ẋ, ẏ, θ̇) = J q̇ (A.74); τ = Jᵀ f (4.37)", "serial"),
