@@ -373,6 +373,85 @@ def extreme_sv(G, m, n, A, diag, off) -> tuple[float, float]:
     return _scaled_general(G, m, n, A, diag, off)
 
 
+# -- certificates: one side of a threshold without the singular values -------------------------
+#
+# For the Gram matrix A = ĜᵀĜ (or ĜĜᵀ, the smaller one) of a design matrix:
+#   * λ_max(A) ≥ vᵀAv / vᵀv for any v (Rayleigh), so a σ_max lower bound costs one product;
+#   * λ_min(A) > s exactly when A − sI has a Cholesky factor, and λ_max(A) < s when sI − A
+#     has one: the sign of the threshold test costs one small factorization.
+# Callers keep a relative margin well above the rounding of these and of the exact path
+# (CERT_MARGIN · trace A), so a certificate never contradicts what the exact values would say.
+
+CERT_MARGIN = 1e-10
+
+
+@njit(**_OPTS)
+def gram_into(G, m, n, A):
+    """The smaller Gram matrix of the leading m×n block of G into A[:k, :k]; returns (k, trace)."""
+    k = n if m >= n else m
+    tr = 0.0
+    for i in range(k):
+        for j in range(i, k):
+            s = 0.0
+            if m >= n:
+                for r in range(m):
+                    s += G[r, i] * G[r, j]
+            else:
+                for r in range(n):
+                    s += G[i, r] * G[j, r]
+            A[i, j] = s
+            A[j, i] = s
+        tr += A[i, i]
+    return k, tr
+
+
+@njit(**_OPTS)
+def rayleigh_lower(A, k):
+    """A lower bound of λ_max(A): the larger of max diag(A) and the Rayleigh quotient of its column."""
+    jm = 0
+    dm = A[0, 0]
+    for j in range(1, k):
+        if A[j, j] > dm:
+            dm = A[j, j]
+            jm = j
+    vv = 0.0
+    vav = 0.0
+    for i in range(k):
+        ai = A[i, jm]
+        vv += ai * ai
+        s = 0.0
+        for j in range(k):
+            s += A[i, j] * A[j, jm]
+        vav += ai * s
+    rq = vav / vv if vv > 0.0 else 0.0
+    return rq if rq > dm else dm
+
+
+@njit(**_OPTS)
+def shifted_pd(A, k, s, upper, W):
+    """True if A − sI (``upper`` False) or sI − A (``upper`` True) has a Cholesky factor (is PD)."""
+    for i in range(k):
+        for j in range(k):
+            a = A[i, j]
+            W[i, j] = -a if upper else a
+        W[i, i] += s if upper else -s
+    for j in range(k):
+        d = W[j, j]
+        for l in range(j):
+            d -= W[j, l] * W[j, l]
+        if not d > 0.0:
+            return False
+        d = math.sqrt(d)
+        W[j, j] = d
+        inv = 1.0 / d
+        for i in range(j + 1, k):
+            t = W[i, j]
+            for l in range(j):
+                t -= W[i, l] * W[j, l]
+            W[i, j] = t * inv
+    return True
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def batch_extreme_sv(Gs, out_min, out_max):
     """σ_min, σ_max of each (m, n) matrix of Gs (B, m, n), in parallel; NaN/inf → (0, inf)."""

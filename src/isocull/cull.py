@@ -64,12 +64,34 @@ def _compile_time(problem: Problem) -> float:
     t0 = time.perf_counter()
     alive = np.zeros(1, dtype=np.uint8)
     k.init_alive(0, 1, problem.ctx, alive)
-    k.ws_search(0, problem.ctx, -math.inf, -1, False, 1)
+    k.ws_search(0, problem.ctx, math.inf, -1, True, 1)  # stops after one pose: nothing beats ŝ = inf
     ub = np.full(1, np.inf, dtype=np.float32)
     lb = np.zeros(1, dtype=np.float32)
     alive[0] = 1
     k.design_sweep(0, 1, problem.ctx, ub, lb, alive, 0, -1, -math.inf, -1)
     return time.perf_counter() - t0
+
+
+def _warm_start(p: Problem) -> tuple[int, int]:
+    """(first candidate, evaluations spent): §5.5's good first guess from a coarse optimization.
+
+    The design grid (and with ``warm_start_workspace`` > 1 the workspace) is coarsened by the
+    strides and solved; with a coarse workspace, the fine design grid around that optimum
+    (± one coarse step on every axis) is then solved on the same coarse workspace, which puts
+    the first candidate on the fine grid near the optimum. Every evaluation is counted.
+    """
+    k, kw = p.study.search.warm_start, p.study.search.warm_start_workspace
+    coarse = CullingSolver(Problem.from_study(p.study.coarse(k, kw))).run()
+    evals = int(coarse.evaluations)
+    if coarse.design_index < 0:
+        return -1, evals
+    best = coarse.optimum
+    if kw > 1:
+        local = CullingSolver(Problem.from_study(p.study.coarse(1, kw, around=best, radius=k))).run()
+        evals += int(local.evaluations)
+        if local.design_index >= 0 and local.value >= coarse.value:
+            best = local.optimum
+    return p.design.index_of(best), evals
 
 
 def _value_of(problem: Problem, lo: float, hi: float) -> float:
@@ -196,7 +218,11 @@ class CullingSolver:
             if s["phase"] == "init":
                 while s["pos"] < self.N:
                     end = min(self.N, s["pos"] + chunk)
-                    cnt, first = k.init_alive(s["pos"], end, ctx, self.alive)
+                    if p.design.constraints:
+                        cnt, first = k.init_alive(s["pos"], end, ctx, self.alive)
+                    else:  # no constraint: every design is feasible, nothing to decode
+                        self.alive[s["pos"]:end] = 1
+                        cnt, first = end - s["pos"], s["pos"]
                     s["feasible"] += int(cnt)
                     if s["first"] < 0 and first >= 0:
                         s["first"] = int(first)
@@ -209,13 +235,9 @@ class CullingSolver:
                     continue
                 init = p.initial if self.alive[p.initial] else s["first"]
                 if p.study.search.warm_start > 1:
-                    # §5.5: a good first guess from a coarse optimization; its cost is counted
-                    coarse = CullingSolver(Problem.from_study(p.study.coarse(p.study.search.warm_start))).run()
-                    s["warm_evals"] = int(coarse.evaluations)
-                    if coarse.design_index >= 0:
-                        guess = p.design.index_of(coarse.optimum)
-                        if self.alive[guess]:
-                            init = guess
+                    guess, s["warm_evals"] = _warm_start(p)
+                    if guess >= 0 and self.alive[guess]:
+                        init = guess
                 s["cand"] = int(init)
                 s["phase"] = "workspace"
             elif s["phase"] == "workspace":

@@ -131,12 +131,12 @@ class DesignSpace:
                 raise StudyError(f"robot_parameters.{n}", n, "unknown parameter; known: " + ", ".join(parameters))
             if n in seen or n in derived:
                 raise StudyError(f"robot_parameters.{n}", v, "is also a design axis or derived parameter")
-            if not math.isfinite(v):
-                raise StudyError(f"robot_parameters.{n}", v, "must be finite")
+            if math.isnan(v):
+                raise StudyError(f"robot_parameters.{n}", v, "must be a number")
             template[slots[n]] = float(v)
         code, consts = compile_program(list(derived.items()), list(constraints), slots)
         missing = [
-            n for n in parameters if n not in seen and n not in derived and not math.isfinite(template[slots[n]])
+            n for n in parameters if n not in seen and n not in derived and math.isnan(template[slots[n]])
         ]
         if missing:
             raise StudyError("robot_parameters", sorted(missing), "parameters without a value, axis or derivation")

@@ -12,6 +12,13 @@ it, with no Python work per pair and no (N, m, n) arrays:
   and (5.18), culling (5.7)/(5.19) and choosing the next candidate (5.8)/(5.20);
 * :func:`exhaustive` — every design at every pose, the global search of Table 5.7.
 
+The loops are ordinary module-level functions compiled once per machine (Numba's on-disk
+cache): the robot's matrix kernel reaches them as a first-class function (a pointer of type
+:data:`KERNEL_SIGNATURE`), not as code compiled into them, so one compiled engine serves every
+robot — a new robot costs only the compilation of its own kernel — and editing a kernel can
+never leave stale machine code inside the engine (Numba recompiles the kernel from its own
+file; the engine calls whatever the pointer holds).
+
 Rules, applied identically by all three (so culling equals exhaustive search):
 
 * unreachable pose: σ_min = σ_max = 0 for the GII (singular, and no σ_max information);
@@ -30,21 +37,27 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, typeof, types
 
-from isocull._svd import MAX_DIM, extreme_sv
+from isocull._svd import CERT_MARGIN, MAX_DIM, extreme_sv, gram_into, rayleigh_lower, shifted_pd
 from isocull.expressions import STACK, run_program
+from isocull.orientation import rotation_into
 
-__all__ = ["Kernels", "build_kernels", "INDEX_GII", "INDEX_INVCOND", "INDEX_INERTIA"]
+__all__ = ["INDEX_GII", "INDEX_INERTIA", "INDEX_INVCOND", "KERNEL_SIGNATURE", "Kernels", "build_kernels"]
 
 INDEX_GII = 0
 INDEX_INVCOND = 1
 INDEX_INERTIA = 2
 
 # iparams layout
-I_CONV, I_M, I_N, I_INDEX, I_AUG, I_ROTCOL, I_SCALED = range(7)
+I_CONV, I_M, I_N, I_INDEX, I_AUG, I_ROTCOL, I_SCALED, I_DIAG, I_FRAME, I_CERT = range(10)
+FRAME_BASE, FRAME_PLANAR, FRAME_SPATIAL = 0, 1, 2
 
 _F32_INF = np.float32(np.inf)
+
+#: The type of every robot matrix kernel: kernel(p, x, out) -> distance (see isocull.robots.base).
+KERNEL_SIGNATURE = types.float64(types.float64[::1], types.float64[::1], types.float64[:, ::1])
+_KERNEL = types.FunctionType(KERNEL_SIGNATURE)
 
 
 @njit(cache=True, inline="always")
@@ -79,406 +92,573 @@ def worse(value, d, s_hat, inc):
     return value < s_hat or (value == s_hat and d > inc)
 
 
-class Kernels:
-    """The compiled functions for one (matrix kernel, derived/constraint code) pair."""
+# The per-pair helpers take the arrays of ctx, not ctx: reading an array out of a tuple
+# costs an atomic reference-count update, which inside the hot loops made the two
+# threads fight over the same cache lines (measured: 2× slower, 1.2× scaling). The loops
+# unpack ctx once per chunk; the helpers are inlined into them.
+@njit(cache=True, error_model="numpy", inline="always")
+def decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p, sjv, stk):
+    for i in range(template.shape[0]):
+        p[i] = template[i]
+    r = d
+    for k in range(slots.shape[0] - 1, -1, -1):
+        i = r % sizes[k]
+        r //= sizes[k]
+        p[slots[k]] = vals[offs[k] + i]
+    ok = run_program(code, consts, p, stk)
+    for j in range(sj_slot.shape[0]):
+        s = p[sj_slot[j]] if sj_slot[j] >= 0 else sj_fixed[j]
+        sjv[j] = s if conv == 0 else 1.0 / s
+    return ok
 
-    def __init__(self, decode, pair, ws_search, design_sweep, init_alive, exhaustive):
-        self.decode = decode
-        self.pair = pair
-        self.ws_search = ws_search
-        self.design_sweep = design_sweep
-        self.init_alive = init_alive
-        self.exhaustive = exhaustive
+@njit(cache=True, error_model="numpy")
+def decode(d, ctx, p, sjv, stk):
+    slots, sizes, offs, vals, template, poses, sj_slot, sj_fixed, T, st, ip, fp, code, consts, _order = ctx
+    return decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, ip[I_CONV], code, consts, p, sjv, stk)
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _frame_task_matrix(ip, fp, st, x, Tx):
+    """T(x) for task specifications in the end-effector frame (§4.2 after (4.12), §7.2).
 
-_CACHE: dict[int, Kernels] = {}
-
-
-def build_kernels(matrix_kernel) -> Kernels:
-    """Compile (lazily, on first call) the engine loops around one robot matrix kernel.
-
-    Everything else about a study (grids, scaling, expressions, index) is run-time data
-    in ``ctx``, so each robot matrix is compiled once per process.
+    S_T(x) = S_R(x) S'_R S'_T: S_R(x) turns the end-effector frame into the base frame; planar,
+    the rotation of (4.8) by the pose's angle θ (written, with S'_R's α, as (4.8) at α − θ);
+    spatial, Diag(C, C) (or C for a 3-axis task) with C the platform orientation of (B.1).
+    T is S_T^{-T} = S_R diag(1/s) (parallel), S_T (mass, velocity) or S_Tᵀ (serial).
     """
-    key = id(matrix_kernel)
-    if key in _CACHE:
-        return _CACHE[key]
-    mk = matrix_kernel
+    conv = ip[I_CONV]
+    k = Tx.shape[0]
+    for i in range(k):
+        for j in range(k):
+            Tx[i, j] = 0.0
+    if ip[I_FRAME] == FRAME_PLANAR:
+        a = fp[0] - x[ip[I_ROTCOL]]
+        c = math.cos(a)
+        s = math.sin(a)
+        for i in range(k):
+            Tx[i, i] = 1.0
+        Tx[0, 0] = c
+        Tx[0, 1] = s
+        Tx[1, 0] = -s
+        Tx[1, 1] = c
+    else:
+        rc = ip[I_ROTCOL]
+        C = np.empty((3, 3))
+        rotation_into(x[rc], x[rc + 1], x[rc + 2], C)
+        for b in range(0, k, 3):
+            for i in range(3):
+                for j in range(3):
+                    Tx[b + i, b + j] = C[i, j]
+    for i in range(k):
+        for j in range(k):
+            Tx[i, j] *= st[j] if conv != 0 else 1.0 / st[j]
+    if conv == 2:  # serial: T = S_Tᵀ
+        for i in range(k):
+            for j in range(i + 1, k):
+                t = Tx[i, j]
+                Tx[i, j] = Tx[j, i]
+                Tx[j, i] = t
 
-    # The per-pair helpers take the arrays of ctx, not ctx: reading an array out of a tuple
-    # costs an atomic reference-count update, which inside the hot loops made the two
-    # threads fight over the same cache lines (measured: 2× slower, 1.2× scaling). The loops
-    # unpack ctx once per chunk; the helpers are inlined into them.
-    @njit(error_model="numpy", inline="always")
-    def decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p, sjv, stk):
-        for i in range(template.shape[0]):
-            p[i] = template[i]
-        r = d
-        for k in range(slots.shape[0] - 1, -1, -1):
-            i = r % sizes[k]
-            r //= sizes[k]
-            p[slots[k]] = vals[offs[k] + i]
-        ok = run_program(code, consts, p, stk)
-        for j in range(sj_slot.shape[0]):
-            s = p[sj_slot[j]] if sj_slot[j] >= 0 else sj_fixed[j]
-            sjv[j] = s if conv == 0 else 1.0 / s
-        return ok
 
-    @njit(error_model="numpy")
-    def decode(d, ctx, p, sjv, stk):
-        slots, sizes, offs, vals, template, poses, sj_slot, sj_fixed, T, st, ip, fp, code, consts = ctx
-        return decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, ip[I_CONV], code, consts, p, sjv, stk)
+@njit(cache=True, error_model="numpy", inline="always")
+def scaled_matrix(mk, p, sjv, x, ip, fp, T, st, G, Gs, Tx):
+    """(code, distance, Ĝ): the design matrix at x, normalized (scaling module).
 
-    @njit(error_model="numpy", inline="always")
-    def pair_a(p, sjv, x, ip, fp, T, st, G, Gs, Tx, A, dg, of):
-        """(v0, v1, code): (σ_min, σ_max) for the GII, (s, 0) for a local index; code 0/1/2."""
-        m = ip[I_M]
-        n = ip[I_N]
-        kind = ip[I_INDEX]
-        dist = mk(p, x, G)
-        if dist != 0.0:
-            if kind == INDEX_GII:
-                # v1 = −distance ≤ 0: no σ_max information, but ranks unreachable poses
-                return 0.0, -dist, 1
-            if ip[I_AUG] != 0:
-                if dist != dist or dist < 0.0:
-                    dist = math.inf
-                return 1.0 / (1.0 + dist) - 1.0, 0.0, 1
-            return 0.0, 0.0, 1
-        H = G
-        if ip[I_SCALED] != 0:
-            conv = ip[I_CONV]
-            TT = T
-            rc = ip[I_ROTCOL]
-            k = T.shape[0]
-            if rc >= 0:
-                # task specs in the end-effector frame: S'_R of (4.8) at α − θ(x)
-                a = fp[0] - x[rc]
-                c = math.cos(a)
-                s = math.sin(a)
-                for i in range(k):
-                    for j in range(k):
-                        Tx[i, j] = 0.0
-                for i in range(k):
-                    Tx[i, i] = 1.0
-                Tx[0, 0] = c
-                Tx[0, 1] = s
-                Tx[1, 0] = -s
-                Tx[1, 1] = c
-                for i in range(k):
-                    for j in range(k):
-                        Tx[i, j] *= st[j] if conv != 0 else 1.0 / st[j]
-                if conv == 2:  # serial: T = S_Tᵀ
-                    for i in range(k):
-                        for j in range(i + 1, k):
-                            t = Tx[i, j]
-                            Tx[i, j] = Tx[j, i]
-                            Tx[j, i] = t
-                TT = Tx
+    code 0: reachable with finite entries; 1: unreachable (distance > 0, or NaN); 2: a
+    non-finite entry. Ĝ is G or Gs, valid for code 0.
+    """
+    m = ip[I_M]
+    n = ip[I_N]
+    dist = mk(p, x, G)
+    if dist != 0.0:
+        return 1, dist, G
+    H = G
+    if ip[I_SCALED] != 0:
+        conv = ip[I_CONV]
+        H = Gs
+        if ip[I_DIAG] != 0 and ip[I_FRAME] == FRAME_BASE:
+            # T diagonal: scale rows and columns in one pass (the usual case: no S'_R); one
+            # finiteness test of the sum (NaN and inf propagate), entry by entry only if it fails
+            tot = 0.0
             if conv == 2:
                 for i in range(m):
+                    r = T[i, i]
                     for j in range(n):
-                        acc = 0.0
-                        for l in range(m):
-                            acc += TT[i, l] * G[l, j]
-                        Gs[i, j] = acc * sjv[j]
+                        g = G[i, j] * r * sjv[j]
+                        Gs[i, j] = g
+                        tot += g
             else:
                 for i in range(m):
+                    r = sjv[i]
                     for j in range(n):
-                        acc = 0.0
-                        for l in range(n):
-                            acc += G[i, l] * TT[l, j]
-                        Gs[i, j] = acc * sjv[i]
-            H = Gs
-        for i in range(m):
-            for j in range(n):
-                if not np.isfinite(H[i, j]):
-                    return 0.0, 0.0, 2
-        smin, smax = extreme_sv(H, m, n, A, dg, of)
+                        g = G[i, j] * T[j, j] * r
+                        Gs[i, j] = g
+                        tot += g
+            if not np.isfinite(tot):
+                for i in range(m):
+                    for j in range(n):
+                        if not np.isfinite(Gs[i, j]):
+                            return 2, 0.0, H
+            return 0, 0.0, H
+        TT = T
+        if ip[I_FRAME] != FRAME_BASE:
+            _frame_task_matrix(ip, fp, st, x, Tx)
+            TT = Tx
+        if conv == 2:
+            for i in range(m):
+                for j in range(n):
+                    acc = 0.0
+                    for l in range(m):
+                        acc += TT[i, l] * G[l, j]
+                    Gs[i, j] = acc * sjv[j]
+        else:
+            for i in range(m):
+                for j in range(n):
+                    acc = 0.0
+                    for l in range(n):
+                        acc += G[i, l] * TT[l, j]
+                    Gs[i, j] = acc * sjv[i]
+    for i in range(m):
+        for j in range(n):
+            if not np.isfinite(H[i, j]):
+                return 2, 0.0, H
+    return 0, 0.0, H
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def index_values(ip, code, dist, smin, smax):
+    """(v0, v1, code) of a pair from its matrix code and (exact) extreme singular values.
+
+    GII: (σ_min, σ_max); an unreachable pose gives (0, −distance): singular, no σ_max
+    information, and ranked by distance; a non-finite one (0, 0). Local index: (s, 0).
+    """
+    kind = ip[I_INDEX]
+    if code == 1:
         if kind == INDEX_GII:
-            return smin, smax, 0
-        if kind == INDEX_INVCOND:
-            return (smin / smax if smax > 0.0 else 0.0), 0.0, 0
-        return 1.0 / (1.0 + smax), 0.0, 0
+            return 0.0, -dist, 1
+        if ip[I_AUG] != 0:
+            if dist != dist or dist < 0.0:
+                dist = math.inf
+            return 1.0 / (1.0 + dist) - 1.0, 0.0, 1
+        return 0.0, 0.0, 1
+    if code == 2:
+        return 0.0, 0.0, 2
+    if kind == INDEX_GII:
+        return smin, smax, 0
+    if kind == INDEX_INVCOND:
+        return (smin / smax if smax > 0.0 else 0.0), 0.0, 0
+    return 1.0 / (1.0 + smax), 0.0, 0
 
-    @njit(error_model="numpy")
-    def pair(p, sjv, x, ctx, G, Gs, Tx, A, dg, of):
-        return pair_a(p, sjv, x, ctx[10], ctx[11], ctx[8], ctx[9], G, Gs, Tx, A, dg, of)
 
-    @njit(error_model="numpy")
-    def _chunk_arrays(ctx):
-        """ctx's arrays for one chunk of a loop, and the scaling convention.
+@njit(cache=True, error_model="numpy", inline="always")
+def pair_a(mk, p, sjv, x, ip, fp, T, st, G, Gs, Tx, A, dg, of):
+    """(v0, v1, code): (σ_min, σ_max) for the GII, (s, 0) for a local index; code 0/1/2."""
+    code, dist, H = scaled_matrix(mk, p, sjv, x, ip, fp, T, st, G, Gs, Tx)
+    smin = 0.0
+    smax = 0.0
+    if code == 0:
+        smin, smax = extreme_sv(H, ip[I_M], ip[I_N], A, dg, of)
+    return index_values(ip, code, dist, smin, smax)
 
-        code and consts are copied (thread-local): run_program is a call, a call's array
-        arguments get reference counts, and counts on shared arrays make the threads contend.
-        """
-        slots, sizes, offs, vals, _tp, _ps, sj_slot, sj_fixed, T, st, ip, fp, code, consts = ctx
-        return slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code.copy(), consts.copy(), ip[I_CONV]
 
-    @njit(error_model="numpy")
-    def _scratch(ctx):
-        T = ctx[8]
-        k = max(T.shape[0], 1)
-        return (
-            np.empty((MAX_DIM, MAX_DIM)),
-            np.empty((MAX_DIM, MAX_DIM)),
-            np.empty((k, k)),
-            np.empty((MAX_DIM, MAX_DIM)),
-            np.empty(MAX_DIM),
-            np.empty(MAX_DIM),
-        )
+@njit(cache=True, error_model="numpy", inline="always")
+def certify_pose(H, m, n, lo, hi, A, W):
+    """True if pose's σ_min ≥ lo and σ_max ≤ hi are certain (workspace search, §5.5's extremes).
 
-    @njit(parallel=True, error_model="numpy")
-    def ws_search(d, ctx, s_hat, inc, early, block):
-        """Workspace search of design d: (lo, i_lo, hi, i_hi, evals, n_unreach, n_nonfinite, complete)."""
-        poses = ctx[5]
-        template = ctx[4]
-        kind = ctx[10][I_INDEX]
-        M = poses.shape[0]
-        p0 = np.empty(template.shape[0])
-        sjv0 = np.empty(max(ctx[6].shape[0], 1))
-        decode(d, ctx, p0, sjv0, np.empty(STACK))
-        lo = math.inf
-        i_lo = -1
-        far = 0.0
-        hi = -math.inf
-        i_hi = -1
+    Cholesky of A − (lo² + ε)I and of (hi² − ε)I − A, A the Gram matrix of Ĝ; a pose that
+    passes cannot move the running extremes (the exact path would find σ_min ≥ lo and
+    σ_max ≤ hi, strict comparisons), so it needs no singular values.
+    """
+    if not (hi > 0.0 and hi < math.inf and lo < math.inf):
+        return False
+    k, tr = gram_into(H, m, n, A)
+    mg = CERT_MARGIN * tr
+    if lo > 0.0 and not shifted_pd(A, k, lo * lo * (1.0 + 1e-12) + mg, False, W):
+        return False
+    return shifted_pd(A, k, hi * hi * (1.0 - 1e-12) - mg, True, W)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def certify_cull(H, m, n, u, l, s_hat, A, W):
+    """(culled, l'): is the design's bound at this pose certainly below ŝ (design sweep, 5.7)?
+
+    l' = max(l, a σ_max lower bound from a Rayleigh quotient) is what the exact path's σ_max
+    cannot fall below; the design is culled if u/l' < ŝ, or if Cholesky shows
+    λ_min(A) < (ŝ l')², with margins covering the float32 bounds' outward rounding (2⁻²³) and
+    the exact path's own rounding, so a certified cull is one the exact path would make too.
+    """
+    k, tr = gram_into(H, m, n, A)
+    mg = CERT_MARGIN * tr
+    lam = rayleigh_lower(A, k) * (1.0 - 1e-9) - mg
+    l2 = l
+    if lam > 0.0:
+        lc = down32(math.sqrt(lam))
+        if lc > l2:
+            l2 = lc
+    if ratio_bound(u, l2) < s_hat:
+        return True, l2
+    thr = s_hat * np.float64(l2) * (1.0 - 1e-6)
+    t = thr * thr - mg
+    if t > 0.0 and not shifted_pd(A, k, t, False, W):
+        return True, l2
+    return False, l2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _certificates(ip):
+    """Certificates apply to the GII with a general (≥ 4 × 4) matrix; closed forms are cheaper below."""
+    return ip[I_CERT] != 0 and ip[I_INDEX] == INDEX_GII and min(ip[I_M], ip[I_N]) >= 4
+
+
+@njit(cache=True, error_model="numpy")
+def _chunk_arrays(ctx):
+    """ctx's arrays for one chunk of a loop, and the scaling convention.
+
+    code and consts are copied (thread-local): run_program is a call, a call's array
+    arguments get reference counts, and counts on shared arrays make the threads contend.
+    """
+    slots, sizes, offs, vals, _tp, _ps, sj_slot, sj_fixed, T, st, ip, fp, code, consts, _order = ctx
+    return slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code.copy(), consts.copy(), ip[I_CONV]
+
+@njit(cache=True, error_model="numpy")
+def _scratch(ctx):
+    T = ctx[8]
+    k = max(T.shape[0], 1)
+    return (
+        np.empty((MAX_DIM, MAX_DIM)),
+        np.empty((MAX_DIM, MAX_DIM)),
+        np.empty((k, k)),
+        np.empty((MAX_DIM, MAX_DIM)),
+        np.empty(MAX_DIM),
+        np.empty(MAX_DIM),
+        np.empty((MAX_DIM, MAX_DIM)),
+    )
+
+def _ws_search(mk, d, ctx, s_hat, inc, early, block):
+    """Workspace search of design d: (lo, i_lo, hi, i_hi, evals, n_unreach, n_nonfinite, complete).
+
+    Poses are visited in the workspace's search order (:attr:`Workspace.order`: the boundary
+    first, coarse to fine), so a candidate that is worse than the incumbent is usually shown to
+    be so in the first block and its truncated search (§5.5) stops there; the extremes are
+    still broken by the smallest pose index, as a search in index order would.
+    """
+    poses = ctx[5]
+    template = ctx[4]
+    kind = ctx[10][I_INDEX]
+    cert = _certificates(ctx[10])
+    order = ctx[14]
+    M = poses.shape[0]
+    p0 = np.empty(template.shape[0])
+    sjv0 = np.empty(max(ctx[6].shape[0], 1))
+    decode(d, ctx, p0, sjv0, np.empty(STACK))
+    lo = math.inf
+    i_lo = -1
+    far = 0.0
+    hi = -math.inf
+    i_hi = -1
+    evals = 0
+    nu = 0
+    nn = 0
+    nchunk = 16
+    v0 = np.empty(block)
+    v1 = np.empty(block)
+    cd = np.empty(block, dtype=np.int8)
+    start = 0
+    complete = True
+    while start < M:
+        end = min(M, start + block)
+        cnt = end - start
+        per = (cnt + nchunk - 1) // nchunk
+        lo_b = lo
+        hi_b = hi
+        for c in prange(nchunk):
+            G, Gs, Tx, A, dg, of, W = _scratch(ctx)
+            ip, fp, T, st = ctx[10], ctx[11], ctx[8], ctx[9]
+            m = ip[I_M]
+            n = ip[I_N]
+            xv = np.empty(poses.shape[1])
+            for t in range(c * per, min(cnt, (c + 1) * per)):
+                xi = order[start + t]
+                for q in range(xv.shape[0]):
+                    xv[q] = poses[xi, q]
+                code, dist, H = scaled_matrix(mk, p0, sjv0, xv, ip, fp, T, st, G, Gs, Tx)
+                if code == 0 and cert and certify_pose(H, m, n, lo_b, hi_b, A, W):
+                    v0[t] = math.inf  # certainly not a new extreme
+                    v1[t] = -math.inf
+                    cd[t] = 0
+                    continue
+                smin = 0.0
+                smax = 0.0
+                if code == 0:
+                    smin, smax = extreme_sv(H, m, n, A, dg, of)
+                a, b, code = index_values(ip, code, dist, smin, smax)
+                v0[t] = a
+                v1[t] = b
+                cd[t] = code
+        for t in range(cnt):
+            xi = order[start + t]
+            # x̲: least v0; among singular poses (GII) the farthest unreachable one, which culls
+            # every design that cannot reach it either (any argmin is valid in 5.4); then the
+            # smallest pose index, whatever order the poses were visited in
+            fk = v1[t] if (kind == INDEX_GII and cd[t] == 1) else 0.0
+            if v0[t] < lo or (v0[t] == lo and (fk < far or (fk == far and xi < i_lo))):
+                lo = v0[t]
+                i_lo = xi
+                far = fk
+            if kind == INDEX_GII and (v1[t] > hi or (v1[t] == hi and xi < i_hi)):
+                hi = v1[t]
+                i_hi = xi
+            if cd[t] == 1:
+                nu += 1
+            elif cd[t] == 2:
+                nn += 1
+        evals += cnt
+        start = end
+        if early and start < M:
+            val = lo
+            if kind == INDEX_GII:
+                val = ratio_bound(lo, hi) if hi > 0.0 else (0.0 if lo <= 0.0 else math.inf)
+            if worse(val, d, s_hat, inc):
+                complete = False
+                break
+    return lo, i_lo, hi, i_hi, evals, nu, nn, complete
+
+def _design_sweep(mk, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc):
+    """Update bounds of live designs in [start, end) at poses xa, xb (xb < 0: none), cull.
+
+    Returns (present, culled, evals, best_bound, best_index, n_unreach, n_nonfinite).
+    """
+    poses = ctx[5]
+    template = ctx[4]
+    kind = ctx[10][I_INDEX]
+    total = end - start
+    nchunk = 64 if total > 4096 else 1
+    per = (total + nchunk - 1) // nchunk
+    r_present = np.zeros(nchunk, dtype=np.int64)
+    r_culled = np.zeros(nchunk, dtype=np.int64)
+    r_evals = np.zeros(nchunk, dtype=np.int64)
+    r_nu = np.zeros(nchunk, dtype=np.int64)
+    r_nn = np.zeros(nchunk, dtype=np.int64)
+    r_best = np.full(nchunk, -math.inf)
+    r_bidx = np.full(nchunk, -1, dtype=np.int64)
+    for c in prange(nchunk):
+        G, Gs, Tx, A, dg, of, W = _scratch(ctx)
+        p = np.empty(template.shape[0])
+        sjv = np.empty(max(ctx[6].shape[0], 1))
+        stk = np.empty(STACK)
+        slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
+        cert = _certificates(ip)
+        m = ip[I_M]
+        n = ip[I_N]
+        xva = np.empty(poses.shape[1])
+        xvb = np.empty(poses.shape[1])
+        for q in range(xva.shape[0]):
+            xva[q] = poses[xa, q]
+            xvb[q] = poses[xb, q] if xb >= 0 else 0.0
+        present = 0
+        culled = 0
         evals = 0
         nu = 0
         nn = 0
-        nchunk = 16
-        v0 = np.empty(block)
-        v1 = np.empty(block)
-        cd = np.empty(block, dtype=np.int8)
-        start = 0
-        complete = True
-        while start < M:
-            end = min(M, start + block)
-            cnt = end - start
-            per = (cnt + nchunk - 1) // nchunk
-            for c in prange(nchunk):
-                G, Gs, Tx, A, dg, of = _scratch(ctx)
-                ip, fp, T, st = ctx[10], ctx[11], ctx[8], ctx[9]
-                xv = np.empty(poses.shape[1])
-                for t in range(c * per, min(cnt, (c + 1) * per)):
-                    for q in range(xv.shape[0]):
-                        xv[q] = poses[start + t, q]
-                    a, b, code = pair_a(p0, sjv0, xv, ip, fp, T, st, G, Gs, Tx, A, dg, of)
-                    v0[t] = a
-                    v1[t] = b
-                    cd[t] = code
-            for t in range(cnt):
-                if v0[t] < lo:
-                    lo = v0[t]
-                    i_lo = start + t
-                    far = v1[t] if cd[t] == 1 else 0.0
-                elif kind == INDEX_GII and v0[t] == lo and cd[t] == 1 and v1[t] < far:
-                    # among singular poses prefer the farthest unreachable one: it culls
-                    # every design that cannot reach it either (any argmin is valid in 5.4)
-                    far = v1[t]
-                    i_lo = start + t
-                if kind == INDEX_GII and v1[t] > hi:
-                    hi = v1[t]
-                    i_hi = start + t
-                if cd[t] == 1:
-                    nu += 1
-                elif cd[t] == 2:
-                    nn += 1
-            evals += cnt
-            start = end
-            if early and start < M:
-                val = lo
-                if kind == INDEX_GII:
-                    val = ratio_bound(lo, hi) if hi > 0.0 else (0.0 if lo <= 0.0 else math.inf)
-                if worse(val, d, s_hat, inc):
-                    complete = False
-                    break
-        return lo, i_lo, hi, i_hi, evals, nu, nn, complete
-
-    @njit(parallel=True, error_model="numpy")
-    def design_sweep(start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc):
-        """Update bounds of live designs in [start, end) at poses xa, xb (xb < 0: none), cull.
-
-        Returns (present, culled, evals, best_bound, best_index, n_unreach, n_nonfinite).
-        """
-        poses = ctx[5]
-        template = ctx[4]
-        kind = ctx[10][I_INDEX]
-        total = end - start
-        nchunk = 64 if total > 4096 else 1
-        per = (total + nchunk - 1) // nchunk
-        r_present = np.zeros(nchunk, dtype=np.int64)
-        r_culled = np.zeros(nchunk, dtype=np.int64)
-        r_evals = np.zeros(nchunk, dtype=np.int64)
-        r_nu = np.zeros(nchunk, dtype=np.int64)
-        r_nn = np.zeros(nchunk, dtype=np.int64)
-        r_best = np.full(nchunk, -math.inf)
-        r_bidx = np.full(nchunk, -1, dtype=np.int64)
-        for c in prange(nchunk):
-            G, Gs, Tx, A, dg, of = _scratch(ctx)
-            p = np.empty(template.shape[0])
-            sjv = np.empty(max(ctx[6].shape[0], 1))
-            stk = np.empty(STACK)
-            slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
-            xva = np.empty(poses.shape[1])
-            xvb = np.empty(poses.shape[1])
-            for q in range(xva.shape[0]):
-                xva[q] = poses[xa, q]
-                xvb[q] = poses[xb, q] if xb >= 0 else 0.0
-            present = 0
-            culled = 0
-            evals = 0
-            nu = 0
-            nn = 0
-            best = -math.inf
-            bidx = -1
-            for d in range(start + c * per, min(end, start + (c + 1) * per)):
-                if alive[d] == 0:
-                    continue
-                present += 1
-                if d == inc:
-                    continue
-                decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
-                u = ub[d]
-                l = lb[d] if kind == INDEX_GII else np.float32(0.0)
-                dead = False
-                for w in range(2):
-                    if w == 1 and (xb < 0 or xb == xa):
-                        break
-                    a, b, code = pair_a(p, sjv, xva if w == 0 else xvb, ip, fp, T, st, G, Gs, Tx, A, dg, of)
-                    evals += 1
-                    if code == 1:
-                        nu += 1
-                    elif code == 2:
-                        nn += 1
-                    ua = up32(a)
-                    if ua < u:
-                        u = ua
-                    if kind == INDEX_GII:
-                        lb_ = down32(b)
-                        if lb_ > l:
-                            l = lb_
-                        bound = ratio_bound(u, l)
-                    else:
-                        bound = np.float64(u)
-                    if worse(bound, d, s_hat, inc):
-                        dead = True
-                        break
-                ub[d] = u
-                if kind == INDEX_GII:
-                    lb[d] = l
-                if dead:
-                    alive[d] = 0
-                    culled += 1
-                    continue
-                if bound > best or (bound == best and d < bidx):
-                    best = bound
-                    bidx = d
-            r_present[c] = present
-            r_culled[c] = culled
-            r_evals[c] = evals
-            r_nu[c] = nu
-            r_nn[c] = nn
-            r_best[c] = best
-            r_bidx[c] = bidx
         best = -math.inf
         bidx = -1
-        for c in range(nchunk):
-            if r_bidx[c] >= 0 and (r_best[c] > best or (r_best[c] == best and r_bidx[c] < bidx)):
-                best = r_best[c]
-                bidx = r_bidx[c]
-        return (
-            r_present.sum(),
-            r_culled.sum(),
-            r_evals.sum(),
-            best,
-            bidx,
-            r_nu.sum(),
-            r_nn.sum(),
-        )
-
-    @njit(parallel=True, error_model="numpy")
-    def init_alive(start, end, ctx, alive):
-        """Mark feasible designs (constraints hold) in [start, end): (count, first feasible index)."""
-        template = ctx[4]
-        total = end - start
-        nchunk = 64 if total > 4096 else 1
-        per = (total + nchunk - 1) // nchunk
-        r_cnt = np.zeros(nchunk, dtype=np.int64)
-        r_first = np.full(nchunk, -1, dtype=np.int64)
-        for c in prange(nchunk):
-            p = np.empty(template.shape[0])
-            sjv = np.empty(max(ctx[6].shape[0], 1))
-            stk = np.empty(STACK)
-            cnt = 0
-            first = -1
-            slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
-            for d in range(start + c * per, min(end, start + (c + 1) * per)):
-                ok = decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
-                alive[d] = 1 if ok else 0
-                if ok:
-                    cnt += 1
-                    if first < 0:
-                        first = d
-            r_cnt[c] = cnt
-            r_first[c] = first
-        first = -1
-        for c in range(nchunk):
-            if r_first[c] >= 0:
-                first = r_first[c]
-                break
-        return r_cnt.sum(), first
-
-    @njit(parallel=True, error_model="numpy")
-    def exhaustive(start, end, ctx, values):
-        """Exact index of every design in [start, end) into values (NaN if infeasible).
-
-        Returns (evals, n_unreach, n_nonfinite, feasible count).
-        """
-        poses = ctx[5]
-        template = ctx[4]
-        kind = ctx[10][I_INDEX]
-        M = poses.shape[0]
-        total = end - start
-        nchunk = 64 if total > 64 else 1
-        per = (total + nchunk - 1) // nchunk
-        r_evals = np.zeros(nchunk, dtype=np.int64)
-        r_nu = np.zeros(nchunk, dtype=np.int64)
-        r_nn = np.zeros(nchunk, dtype=np.int64)
-        r_ok = np.zeros(nchunk, dtype=np.int64)
-        for c in prange(nchunk):
-            G, Gs, Tx, A, dg, of = _scratch(ctx)
-            p = np.empty(template.shape[0])
-            sjv = np.empty(max(ctx[6].shape[0], 1))
-            stk = np.empty(STACK)
-            slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
-            xv = np.empty(poses.shape[1])
-            for d in range(start + c * per, min(end, start + (c + 1) * per)):
-                if not decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk):
-                    values[d - start] = np.nan
-                    continue
-                r_ok[c] += 1
-                lo = math.inf
-                hi = -math.inf
-                for xi in range(M):
-                    for q in range(xv.shape[0]):
-                        xv[q] = poses[xi, q]
-                    a, b, code = pair_a(p, sjv, xv, ip, fp, T, st, G, Gs, Tx, A, dg, of)
-                    if code == 1:
-                        r_nu[c] += 1
-                    elif code == 2:
-                        r_nn[c] += 1
-                    if a < lo:
-                        lo = a
-                    if b > hi:
-                        hi = b
-                r_evals[c] += M
+        for d in range(start + c * per, min(end, start + (c + 1) * per)):
+            if alive[d] == 0:
+                continue
+            present += 1
+            if d == inc:
+                continue
+            decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
+            u = ub[d]
+            l = lb[d] if kind == INDEX_GII else np.float32(0.0)
+            dead = False
+            for w in range(2):
+                if w == 1 and (xb < 0 or xb == xa):
+                    break
+                code, dist, H = scaled_matrix(mk, p, sjv, xva if w == 0 else xvb, ip, fp, T, st, G, Gs, Tx)
+                evals += 1
+                if code == 1:
+                    nu += 1
+                elif code == 2:
+                    nn += 1
+                if code == 0 and cert and s_hat > 0.0 and s_hat < math.inf:
+                    cut, _l2 = certify_cull(H, m, n, u, l, s_hat, A, W)
+                    if cut:
+                        dead = True
+                        break
+                smin = 0.0
+                smax = 0.0
+                if code == 0:
+                    smin, smax = extreme_sv(H, m, n, A, dg, of)
+                a, b, code = index_values(ip, code, dist, smin, smax)
+                ua = up32(a)
+                if ua < u:
+                    u = ua
                 if kind == INDEX_GII:
-                    values[d - start] = (lo / hi) if (lo > 0.0 and hi > 0.0) else 0.0
+                    lb_ = down32(b)
+                    if lb_ > l:
+                        l = lb_
+                    bound = ratio_bound(u, l)
                 else:
-                    values[d - start] = lo
-        return r_evals.sum(), r_nu.sum(), r_nn.sum(), r_ok.sum()
+                    bound = np.float64(u)
+                if worse(bound, d, s_hat, inc):
+                    dead = True
+                    break
+            ub[d] = u
+            if kind == INDEX_GII:
+                lb[d] = l
+            if dead:
+                alive[d] = 0
+                culled += 1
+                continue
+            if bound > best or (bound == best and d < bidx):
+                best = bound
+                bidx = d
+        r_present[c] = present
+        r_culled[c] = culled
+        r_evals[c] = evals
+        r_nu[c] = nu
+        r_nn[c] = nn
+        r_best[c] = best
+        r_bidx[c] = bidx
+    best = -math.inf
+    bidx = -1
+    for c in range(nchunk):
+        if r_bidx[c] >= 0 and (r_best[c] > best or (r_best[c] == best and r_bidx[c] < bidx)):
+            best = r_best[c]
+            bidx = r_bidx[c]
+    return (
+        r_present.sum(),
+        r_culled.sum(),
+        r_evals.sum(),
+        best,
+        bidx,
+        r_nu.sum(),
+        r_nn.sum(),
+    )
 
-    k = Kernels(decode, pair, ws_search, design_sweep, init_alive, exhaustive)
-    _CACHE[key] = k
-    return k
+def _init_alive(start, end, ctx, alive):
+    """Mark feasible designs (constraints hold) in [start, end): (count, first feasible index)."""
+    template = ctx[4]
+    total = end - start
+    nchunk = 64 if total > 4096 else 1
+    per = (total + nchunk - 1) // nchunk
+    r_cnt = np.zeros(nchunk, dtype=np.int64)
+    r_first = np.full(nchunk, -1, dtype=np.int64)
+    for c in prange(nchunk):
+        p = np.empty(template.shape[0])
+        sjv = np.empty(max(ctx[6].shape[0], 1))
+        stk = np.empty(STACK)
+        cnt = 0
+        first = -1
+        slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
+        for d in range(start + c * per, min(end, start + (c + 1) * per)):
+            ok = decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
+            alive[d] = 1 if ok else 0
+            if ok:
+                cnt += 1
+                if first < 0:
+                    first = d
+        r_cnt[c] = cnt
+        r_first[c] = first
+    first = -1
+    for c in range(nchunk):
+        if r_first[c] >= 0:
+            first = r_first[c]
+            break
+    return r_cnt.sum(), first
+
+def _exhaustive(mk, start, end, ctx, values):
+    """Exact index of every design in [start, end) into values (NaN if infeasible).
+
+    Returns (evals, n_unreach, n_nonfinite, feasible count).
+    """
+    poses = ctx[5]
+    template = ctx[4]
+    kind = ctx[10][I_INDEX]
+    M = poses.shape[0]
+    total = end - start
+    nchunk = 64 if total > 64 else 1
+    per = (total + nchunk - 1) // nchunk
+    r_evals = np.zeros(nchunk, dtype=np.int64)
+    r_nu = np.zeros(nchunk, dtype=np.int64)
+    r_nn = np.zeros(nchunk, dtype=np.int64)
+    r_ok = np.zeros(nchunk, dtype=np.int64)
+    for c in prange(nchunk):
+        G, Gs, Tx, A, dg, of, W = _scratch(ctx)
+        p = np.empty(template.shape[0])
+        sjv = np.empty(max(ctx[6].shape[0], 1))
+        stk = np.empty(STACK)
+        slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
+        xv = np.empty(poses.shape[1])
+        for d in range(start + c * per, min(end, start + (c + 1) * per)):
+            if not decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk):
+                values[d - start] = np.nan
+                continue
+            r_ok[c] += 1
+            lo = math.inf
+            hi = -math.inf
+            for xi in range(M):
+                for q in range(xv.shape[0]):
+                    xv[q] = poses[xi, q]
+                a, b, code = pair_a(mk, p, sjv, xv, ip, fp, T, st, G, Gs, Tx, A, dg, of)
+                if code == 1:
+                    r_nu[c] += 1
+                elif code == 2:
+                    r_nn[c] += 1
+                if a < lo:
+                    lo = a
+                if b > hi:
+                    hi = b
+            r_evals[c] += M
+            if kind == INDEX_GII:
+                values[d - start] = (lo / hi) if (lo > 0.0 and hi > 0.0) else 0.0
+            else:
+                values[d - start] = lo
+    return r_evals.sum(), r_nu.sum(), r_nn.sum(), r_ok.sum()
+
+
+_LOOPS = {"ws_search": _ws_search, "design_sweep": _design_sweep, "init_alive": _init_alive, "exhaustive": _exhaustive}
+_COMPILED: dict[tuple[str, object], object] = {}
+_ARGS = {
+    "ws_search": lambda ctx: (_KERNEL, types.int64, ctx, types.float64, types.int64, types.boolean, types.int64),
+    "design_sweep": lambda ctx: (_KERNEL, types.int64, types.int64, ctx, types.float32[::1], types.float32[::1],
+                                 types.uint8[::1], types.int64, types.int64, types.float64, types.int64),
+    "init_alive": lambda ctx: (types.int64, types.int64, ctx, types.uint8[::1]),
+    "exhaustive": lambda ctx: (_KERNEL, types.int64, types.int64, ctx, types.float64[::1]),
+}
+
+
+def _loop(name: str, ctx: tuple):
+    """The compiled loop ``name`` for ctx's array types (loaded from the disk cache when it can be)."""
+    ct = typeof(ctx)
+    key = (name, ct)
+    fn = _COMPILED.get(key)
+    if fn is None:
+        fn = njit(_ARGS[name](ct), cache=True, parallel=True, error_model="numpy")(_LOOPS[name])
+        _COMPILED[key] = fn
+    return fn
+
+
+class Kernels:
+    """The engine loops bound to one robot matrix kernel (the first argument of each call)."""
+
+    def __init__(self, matrix_kernel):
+        self.matrix_kernel = matrix_kernel
+
+    def ws_search(self, d, ctx, s_hat, inc, early, block):
+        return _loop("ws_search", ctx)(self.matrix_kernel, d, ctx, s_hat, inc, early, block)
+
+    def design_sweep(self, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc):
+        return _loop("design_sweep", ctx)(self.matrix_kernel, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc)
+
+    def init_alive(self, start, end, ctx, alive):
+        return _loop("init_alive", ctx)(start, end, ctx, alive)
+
+    def exhaustive(self, start, end, ctx, values):
+        return _loop("exhaustive", ctx)(self.matrix_kernel, start, end, ctx, values)
+
+
+def build_kernels(matrix_kernel) -> Kernels:
+    """The engine for one robot matrix kernel; compiles (or loads) the kernel for :data:`KERNEL_SIGNATURE`."""
+    matrix_kernel.compile(KERNEL_SIGNATURE.args)
+    return Kernels(matrix_kernel)

@@ -7,6 +7,7 @@ dotted path and value (pydantic collects them all); see ``README.md`` for the fo
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import json
 import math
@@ -20,7 +21,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from isocull.designspace import Axis, DesignSpace
 from isocull.errors import ShapeError, StudyError
-from isocull.kernels import INDEX_GII, INDEX_INERTIA, INDEX_INVCOND, Kernels, build_kernels
+from isocull.kernels import (FRAME_BASE, FRAME_PLANAR, FRAME_SPATIAL, INDEX_GII, INDEX_INERTIA, INDEX_INVCOND, Kernels,
+                             build_kernels)
 from isocull.robots import get_robot
 from isocull.scaling import Convention, task_matrix, task_scaling
 from isocull.workspace import Workspace, choose_tip_samples, rotational_sample_target, solid_angle_samples
@@ -43,6 +45,8 @@ class AxisSpec(_Model):
     values: list[float] | None = None
     value: float | None = None
     half: bool = False
+    deg: bool = False  # the numbers are degrees; the engine sees radians
+
 
     @model_validator(mode="after")
     def _one_form(self) -> "AxisSpec":
@@ -62,7 +66,22 @@ class AxisSpec(_Model):
         return self
 
     def as_dict(self) -> dict[str, Any]:
-        return {k: v for k, v in self.model_dump().items() if v is not None}
+        """The spec in radians (``deg`` applied), without unset keys."""
+        d = {k: v for k, v in self.model_dump().items() if v is not None and k != "deg"}
+        if self.deg:
+            for k in ("min", "max", "step", "value"):
+                if k in d:
+                    d[k] = math.radians(d[k])
+            if "values" in d:
+                d["values"] = [math.radians(v) for v in d["values"]]
+        return d
+
+    def axis(self, name: str) -> Axis:
+        """The design axis this spec describes (radians if ``deg``)."""
+        d = self.as_dict()
+        if self.values is None:
+            return Axis.range(name, d["min"], d["max"], d["step"])
+        return Axis.of(name, d["values"])
 
 
 class DesignSpec(_Model):
@@ -95,12 +114,15 @@ class ScalingSpec(_Model):
     task_rotation: list[list[float]] | None = None
     task_frame: Literal["base", "end-effector"] = "base"
     frame_angle: str | None = None
+    frame_angles: list[str] | None = None  # spatial: the (tip, sweep, roll) pose coordinates of (B.1)
     joint: list[float | str] | None = None
 
 
 class SearchSpec(_Model):
     truncate: bool = True
+    certificates: bool = True  # decide threshold tests by Cholesky certificates where they suffice
     warm_start: int = Field(default=1, ge=1, le=1000)
+    warm_start_workspace: int = Field(default=1, ge=1, le=1000)  # the pre-run's workspace stride too
     block: int = Field(default=4096, ge=1, le=1 << 22)
     chunk: int = Field(default=1 << 22, ge=1)
 
@@ -119,19 +141,39 @@ class Study(_Model):
     scaling: ScalingSpec = ScalingSpec()
     search: SearchSpec = SearchSpec()
 
-    def coarse(self, stride: int) -> "Study":
-        """The same study on every ``stride``-th value of each design axis (for a warm start)."""
+    def coarse(self, stride: int, workspace_stride: int = 1, around: dict[str, float] | None = None,
+               radius: int = 0) -> "Study":
+        """The same study on every ``stride``-th value of each design axis (for a warm start).
+
+        With ``workspace_stride`` > 1 the workspace is coarsened too, as in §5.5's "double the
+        sample spacing of every parameter and workspace dimension": every k-th value of each
+        box axis (its last value kept, so the workspace keeps its extent) and 1/k of the
+        solid angle's rings. With ``around`` (named axis values, e.g. a coarse optimum), each
+        axis keeps only its values within ``radius`` grid steps of the given value.
+        """
         d = self.model_dump()
         for name, a in self.design.axes.items():
-            vals = (Axis.range(name, a.min, a.max, a.step).values if a.values is None else np.asarray(a.values))  # type: ignore[arg-type]
+            vals = a.axis(name).values
+            if around is not None:  # the values within ``radius`` grid steps of ``around``
+                i = int(np.argmin(np.abs(vals - around[name])))
+                vals = vals[max(0, i - radius): i + radius + 1]
             d["design"]["axes"][name] = {"values": [float(v) for v in vals[::stride]]}
+        if workspace_stride > 1:
+            for name, a in self.workspace.axes.items():
+                vals = Workspace.axis_values(f"workspace.axes.{name}", a.as_dict())
+                keep = list(vals[::workspace_stride]) + ([vals[-1]] if (len(vals) - 1) % workspace_stride else [])
+                d["workspace"]["axes"][name] = {"values": [float(v) for v in keep]}
+            sa = d["workspace"]["solid_angle"]
+            if sa is not None and sa.get("N") is not None:
+                sa["N"] = max(1, round(sa["N"] / workspace_stride))
         d["design"]["initial"] = None
         d["search"]["warm_start"] = 1
+        d["search"]["warm_start_workspace"] = 1
         return parse_study(d)
 
     def fingerprint(self) -> str:
         """Hash of everything that determines the result (not the method's tuning)."""
-        d = self.model_dump(exclude={"search": {"chunk"}, "name": True, "description": True})
+        d = self.model_dump(exclude={"search": {"chunk", "certificates"}, "name": True, "description": True})
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -146,6 +188,37 @@ class StudyValidationError(StudyError):
 
     def __str__(self) -> str:
         return self.args[0]
+
+
+def _frame_columns(sc: ScalingSpec, robot: type, task_dim: int) -> tuple[int, int]:
+    """(first pose column of the frame's angle(s), frame kind) for ``task_frame = "end-effector"``."""
+    if sc.frame_angles is not None:
+        names = list(sc.frame_angles)
+        if len(names) != 3 or any(n not in robot.pose for n in names):
+            raise StudyError("scaling.frame_angles", names, "name the (tip, sweep, roll) pose coordinates of (B.1); known: " + ", ".join(robot.pose))
+        cols = [robot.pose.index(n) for n in names]
+        if cols != list(range(cols[0], cols[0] + 3)):
+            raise StudyError("scaling.frame_angles", names, f"must be consecutive pose coordinates of {robot.name} in (tip, sweep, roll) order")
+        if task_dim not in (3, 6):
+            raise StudyError("scaling.task_frame", sc.task_frame, f"a spatial frame turns 3 or 6 task axes (Diag(C, C)), not {task_dim}")
+        return cols[0], FRAME_SPATIAL
+    if sc.frame_angle is None or sc.frame_angle not in robot.pose:
+        raise StudyError("scaling.frame_angle", sc.frame_angle, "the end-effector frame needs the pose coordinate of its planar angle (or frame_angles for a spatial pose); known: " + ", ".join(robot.pose))
+    if task_dim < 2:
+        raise StudyError("scaling.task_frame", sc.task_frame, "needs ≥ 2 task axes")
+    return robot.pose.index(sc.frame_angle), FRAME_PLANAR
+
+
+def _names_used(expressions: Any, constraints: Any) -> set[str]:
+    """Every name read by the derived expressions and constraints (unparsable ones are reported later)."""
+    out: set[str] = set()
+    for src in [*expressions, *constraints]:
+        try:
+            tree = ast.parse(str(src).strip(), mode="eval")
+        except SyntaxError:
+            continue
+        out |= {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    return out
 
 
 def parse_study(data: dict[str, Any]) -> Study:
@@ -229,18 +302,32 @@ class Problem:
                     params.append(v)
             elif not (math.isfinite(v) and v > 0):
                 raise StudyError(f"scaling.joint[{j}]", v, "actuator maxima must be finite and > 0")
-        extra = set(params[len(robot.parameters):])
+        # auxiliary design variables: names that are not robot parameters (e.g. §5.4's ratio L,
+        # with l4 = "L*l6"); each must feed a derived parameter, a constraint or S_J, so that a
+        # misspelt parameter name is an error rather than a variable nobody reads
+        used = _names_used(study.design.derived.values(), study.design.constraints) | {v for v in joint if isinstance(v, str)}
+        for name in [*study.design.axes, *study.design.derived]:
+            if name in params:
+                continue
+            where = "axes" if name in study.design.axes else "derived"
+            if name not in used:
+                raise StudyError(
+                    f"design.{where}.{name}", name,
+                    f"unknown parameter of {robot.name}; known: " + ", ".join(robot.parameters)
+                    + " (a design variable of your own must be used by a derived parameter, a constraint or scaling.joint)",
+                )
+            params.append(name)
         slots = {p: i for i, p in enumerate(params)}
 
         axes = []
         for name, a in study.design.axes.items():
             if a.value is not None or a.half:
                 raise StudyError(f"design.axes.{name}", a.as_dict(), "design axes take {min, max, step} or values")
-            ax = Axis.range(name, a.min, a.max, a.step) if a.values is None else Axis.of(name, a.values)  # type: ignore[arg-type]
-            if name in extra and np.any(ax.values <= 0):
+            ax = a.axis(name)
+            if name in joint and np.any(ax.values <= 0):
                 raise StudyError(f"design.axes.{name}", ax.values.min(), "actuator scale factors must be > 0")
             axes.append(ax)
-        missing_extra = extra - set(study.design.axes) - set(study.design.derived)
+        missing_extra = {v for v in joint if isinstance(v, str)} - set(study.design.axes) - set(study.design.derived)
         if missing_extra:
             raise StudyError("scaling.joint", sorted(missing_extra), "names that are neither design axes nor derived")
         fixed = {k: v for k, v in robot.defaults.items() if k not in study.design.axes and k not in study.design.derived}
@@ -275,31 +362,38 @@ class Problem:
                 N = choose_tip_samples(rotational_sample_target(counts, 2), tip_max)
             solid = (sa.tip, sa.sweep, solid_angle_samples(tip_max, N))
         workspace = Workspace.grid(list(robot.pose), values, solid)
+        if getattr(robot, "pose_extra", ()):
+            extra = np.asarray(robot.prepare_poses(workspace.points), dtype=np.float64)
+            if extra.shape != (workspace.size, len(robot.pose_extra)):
+                raise StudyError("robot", robot.name, f"prepare_poses returned shape {extra.shape}, expected {(workspace.size, len(robot.pose_extra))}")
+            workspace = workspace.with_columns(extra)
 
         # scaling
         task = sc.task if sc.task is not None else [1.0] * task_dim
         if len(task) != task_dim:
             raise ShapeError("scaling.task", (len(task),), f"({task_dim},): one maximum per task axis of the {m}×{n} {study.matrix}")
-        rot_col = -1
+        rot_col, frame = -1, FRAME_BASE
         alpha = math.radians(sc.task_rotation_deg)
         if sc.task_frame == "end-effector":
-            if sc.frame_angle is None or sc.frame_angle not in robot.pose:
-                raise StudyError("scaling.frame_angle", sc.frame_angle, "the end-effector frame needs the pose coordinate of its planar angle; known: " + ", ".join(robot.pose))
             if sc.task_rotation is not None:
                 raise StudyError("scaling.task_rotation", sc.task_rotation, "use task_rotation_deg with an end-effector frame")
-            rot_col = robot.pose.index(sc.frame_angle)
-            if task_dim < 2:
-                raise StudyError("scaling.task_frame", sc.task_frame, "needs ≥ 2 task axes")
+            rot_col, frame = _frame_columns(sc, robot, task_dim)
+        elif sc.frame_angle is not None or sc.frame_angles is not None:
+            raise StudyError("scaling.task_frame", sc.task_frame, 'frame_angle(s) need task_frame = "end-effector"')
+        if frame == FRAME_SPATIAL and alpha != 0.0:
+            raise StudyError("scaling.task_rotation_deg", sc.task_rotation_deg, "a planar α does not apply to a spatial end-effector frame")
         S_T = task_scaling(task, 0.0 if rot_col >= 0 else alpha, sc.task_rotation)
         T = task_matrix(S_T, conv)
         scaled = int(sc.task is not None or sc.joint is not None or sc.task_rotation is not None or alpha != 0.0 or rot_col >= 0)
+        diagonal = int(np.count_nonzero(T - np.diag(np.diag(T))) == 0)
         sj_slot = np.array([slots[v] if isinstance(v, str) else -1 for v in joint], dtype=np.int64)
         sj_fixed = np.array([1.0 if isinstance(v, str) else float(v) for v in joint])
         kind = INDEX_KINDS[study.index]
         if study.augmented and kind == INDEX_GII:
             raise StudyError("augmented", True, "s'' (5.29) applies to local (minimax) indices, not the GII")
         d_slots, sizes, offs, vals = design.kernel_arrays()
-        ip = np.array([int(conv), m, n, kind, int(study.augmented), rot_col, scaled], dtype=np.int64)
+        ip = np.array([int(conv), m, n, kind, int(study.augmented), rot_col, scaled, diagonal, frame,
+                       int(study.search.certificates)], dtype=np.int64)
         ctx = (
             d_slots, sizes, offs, vals,
             np.ascontiguousarray(design.template),
@@ -308,7 +402,12 @@ class Problem:
             np.ascontiguousarray(T), np.asarray(task, dtype=np.float64),
             ip, np.array([alpha]),
             design.code, design.consts,
+            workspace.order,
         )
-        initial = design.index_of(study.design.initial) if study.design.initial else design.center()
+        initial = design.center()
+        if study.design.initial:
+            init = {k: (math.radians(v) if k in study.design.axes and study.design.axes[k].deg else v)
+                    for k, v in study.design.initial.items()}
+            initial = design.index_of(init)
         kernels = build_kernels(spec.kernel)
         return cls(study, robot, design, workspace, kind, m, n, ctx, initial, kernels)

@@ -15,6 +15,7 @@ a robot and workspace that are mirror-symmetric about that axis (§5.3 uses x �
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -27,6 +28,7 @@ from isocull.errors import StudyError
 
 __all__ = [
     "Workspace",
+    "coarse_to_fine",
     "choose_tip_samples",
     "rotational_sample_target",
     "solid_angle_count",
@@ -66,6 +68,16 @@ def solid_angle_samples(tip_max: float, N: int) -> NDArray[np.float64]:
     return out
 
 
+def coarse_to_fine(M: int) -> NDArray[np.int64]:
+    """A permutation of range(M): the bit-reversals of 0…2^b − 1 (2^b ≥ M) that are < M."""
+    bits = max(1, (M - 1).bit_length())
+    i = np.arange(1 << bits, dtype=np.int64)
+    r = np.zeros_like(i)
+    for b in range(bits):
+        r |= ((i >> b) & 1) << (bits - 1 - b)
+    return np.ascontiguousarray(r[r < M])
+
+
 def rotational_sample_target(translational_counts: Sequence[int], d_r: int) -> float:
     """k_r of (B.3): (k_i k_j k_k)^(d_r/d_t), equal geometric means for position and angle."""
     d_t = len(translational_counts)
@@ -90,14 +102,17 @@ class Workspace:
 
     Attributes:
         names: the pose coordinate names (columns of ``points``).
-        points: shape (M, k), float64, C-contiguous.
+        points: shape (M, k + e), float64, C-contiguous: the k pose coordinates, then any e
+            columns the robot precomputes from them (``pose_extra``).
     """
 
     names: tuple[str, ...]
     points: NDArray[np.float64]
+    tip_col: int = -1  # columns of a solid angle's (tip, sweep), if any
+    sweep_col: int = -1
 
     def __post_init__(self) -> None:
-        if self.points.ndim != 2 or self.points.shape[1] != len(self.names):
+        if self.points.ndim != 2 or self.points.shape[1] < len(self.names):
             raise StudyError("workspace", self.points.shape, f"expected (M, {len(self.names)}) poses")
         if self.points.shape[0] == 0:
             raise StudyError("workspace", 0, "the workspace is empty")
@@ -107,6 +122,39 @@ class Workspace:
     @property
     def size(self) -> int:
         return int(self.points.shape[0])
+
+    def with_columns(self, extra: NDArray[np.float64]) -> "Workspace":
+        """The same poses with precomputed columns appended (a robot's ``pose_extra``); the
+        names, and so every reported pose, still cover only the pose coordinates."""
+        pts = np.ascontiguousarray(np.hstack([self.points[:, : len(self.names)], extra]))
+        return Workspace(self.names, pts, self.tip_col, self.sweep_col)
+
+    @functools.cached_property
+    def order(self) -> NDArray[np.int64]:
+        """The order in which the engine searches the poses: the boundary first, coarse to fine.
+
+        Worst-case isotropy is nearly always lost at the edge of a workspace (the corners of a
+        box, the rim of a cone of orientations), so poses are sorted by their normalized distance
+        from the centre, ‖z‖² with z_j = (x_j − centre_j)/half-range_j over the box axes and
+        tip/tip_max for a solid angle (its sweep is periodic and is left out), farthest first;
+        within a level they follow the coarse-to-fine bit-reversal order, so any prefix is also
+        spread over the whole workspace. The order changes how soon a truncated search (§5.5)
+        can stop, never a result: extremes are broken by pose index, not by this order.
+        """
+        P = self.points
+        key = np.zeros(P.shape[0])
+        for j in range(len(self.names)):
+            if j == self.sweep_col:
+                continue
+            col = P[:, j]
+            lo, hi = float(col.min()), float(col.max())
+            if hi > lo:
+                z = col / hi if j == self.tip_col else (col - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
+                key += z * z
+        c2f = coarse_to_fine(P.shape[0])
+        rank = np.empty(P.shape[0], dtype=np.int64)
+        rank[c2f] = np.arange(P.shape[0])
+        return np.ascontiguousarray(np.lexsort((rank, -np.round(key, 9))).astype(np.int64))
 
     @classmethod
     def grid(
@@ -147,7 +195,9 @@ class Workspace:
             block = np.repeat(vals, rep, axis=0)
             pts[:, cols] = np.tile(block, (tile, 1))
             tile *= vals.shape[0]
-        return cls(tuple(names), np.ascontiguousarray(pts))
+        tip_col = names.index(solid_angle[0]) if solid_angle is not None else -1
+        sweep_col = names.index(solid_angle[1]) if solid_angle is not None else -1
+        return cls(tuple(names), np.ascontiguousarray(pts), tip_col, sweep_col)
 
     @staticmethod
     def axis_values(field: str, spec: dict) -> NDArray[np.float64]:

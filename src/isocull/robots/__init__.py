@@ -16,6 +16,7 @@ from isocull.robots.planar_parallel import PlanarParallel
 from isocull.robots.planar_rpr import PlanarRPR
 from isocull.robots.planar_rr import PlanarRR
 from isocull.robots.planar_rrr import PlanarRRR
+from isocull.robots.stewart import Stewart
 
 __all__ = [
     "FiveBar",
@@ -28,6 +29,7 @@ __all__ = [
     "PlanarRRR",
     "Robot",
     "RobotBase",
+    "Stewart",
     "get_robot",
     "known_robots",
     "margin_forearm",
@@ -65,3 +67,4 @@ register(PlanarRPR)
 register(PlanarParallel)
 register(FiveBar)
 register(FiveBar3)
+register(Stewart)

@@ -11,7 +11,10 @@ A matrix kernel is a Numba ``@njit`` function::
 
 ``p`` is the parameter vector laid out as ``parameters`` (plus, after it, any
 scaling design variables, which the kernel ignores), ``x`` the pose laid out as
-``pose``. It writes the design matrix into ``out[:rows, :cols]`` and returns 0.0
+``pose``, followed by the columns named in ``pose_extra`` if the robot declares them:
+values its classmethod ``prepare_poses(points) -> (M, e) array`` computes once per workspace
+(e.g. a platform's rotation matrix from its angles), so the kernel need not recompute them
+for every design. It writes the design matrix into ``out[:rows, :cols]`` and returns 0.0
 if ``x`` is reachable, or the distance from ``x`` to the reachable workspace
 (> 0, ``inf`` if unknown) if it is not, in which case ``out`` is ignored. The
 distance feeds the augmented index s'' (5.28). A reachable but singular pose is
@@ -86,7 +89,13 @@ class RobotBase:
     parameters: ClassVar[tuple[str, ...]] = _FromFields("parameters")  # type: ignore[assignment]
     defaults: ClassVar[Mapping[str, float]] = _FromFields("defaults")  # type: ignore[assignment]
     pose: ClassVar[tuple[str, ...]]
+    pose_extra: ClassVar[tuple[str, ...]] = ()
     matrices: ClassVar[Mapping[str, MatrixSpec]]
+
+    @classmethod
+    def prepare_poses(cls, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The ``pose_extra`` columns of poses (M, len(pose)); none by default."""
+        return np.empty((points.shape[0], 0))
 
     def vector(self) -> NDArray[np.float64]:
         """Parameter vector in kernel order."""
@@ -104,6 +113,8 @@ class RobotBase:
         x = np.asarray(pose, dtype=np.float64)
         if x.shape != (len(self.pose),):
             raise StudyError("pose", x.tolist(), f"expected {len(self.pose)} coordinates {self.pose}")
+        if self.pose_extra:
+            x = np.concatenate([x, self.prepare_poses(x[None, :])[0]])
         out = np.full((s.rows, s.cols), np.nan)
         dist = float(s.kernel(self.vector(), x, out))
         return out, dist

@@ -1,0 +1,196 @@
+"""6-DOF Stewart platform (Fig 5.9, Fig A.10; inverse kinematics A.76, Jacobian A.77).
+
+Six prismatic legs join base points ᵇq_i to platform points ᵖo'_i. With the platform origin
+ᵇq_p and orientation ᵇC_p (the pose), each leg's length is (A.76)
+
+    q_i = ‖ᵇq_p + ᵇC_p ᵖo'_i − ᵇq_i‖,
+
+and q̇ = J [ᵇq̇_p; ᵇω_p] with row i of J (A.77)
+
+    [ (ᵇq_p − ᵇq_i + ᵇC_p ᵖo'_i)ᵀ / q_i ,  −((ᵇq_p − ᵇq_i) × ᵇC_p ᵖo'_i)ᵀ / q_i ].
+
+Geometry (Fig 5.9 is missing from the text; our reading, chosen because it reproduces the
+thesis's Table 5.5 optimum — see docs/reproduction-notes.md for the readings compared). The
+legs come in three pairs, like the three five-bar linkages of the Inoue platform (A.78), whose
+parameter names this robot shares:
+
+* base: pair 1's centre lies at distance ``l6`` from the base centre on the −j axis, pairs 2
+  and 3 at distance ``l7`` in the directions turned by +η1 and −η1 about k from it (so the
+  robot is symmetric about the jk plane, as §5.4 and §7.2 require). Each pair's two base
+  points sit ``l1`` either side of its centre, along the tangent (like the five-bar's two
+  actuators at ±l1, A.83, A.84);
+* platform: both legs of a pair meet at one platform point (a 6-3 platform, as the Inoue's
+  five-bar meets the platform at one vertex): vertex 1 at distance ``l4`` from the platform
+  centre on its −j axis, vertices 2 and 3 at distance ``l5`` turned by ±η2, in the platform's
+  ij plane.
+
+Leg order: pair k gives legs 2k−1 (centre + l1·tangent) and 2k (centre − l1·tangent), which
+makes the mirror image about the jk plane swap q1↔q2, q3↔q6 and q4↔q5, the pairing of (7.2).
+§5.4's parametrization (l1, l6, l7, η, L) is the special case l4 = L·l6, l5 = L·l7,
+η1 = η2 = η ("the platform is shaped similarly to the base but is scaled by the ratio L"),
+written in a study as derived parameters of the auxiliary design variable L.
+
+Pose: (x, y, z) the platform origin in the base frame, (tip, sweep, roll) its orientation
+(:mod:`isocull.orientation`, App. B). Lengths in cm, angles in radians. The prismatic limits
+``q_min`` ≤ q_i ≤ ``q_max`` (default: none; §7.2 uses 9 ≤ q ≤ 18) make a pose unreachable;
+the kernel then returns the largest leg-length violation (cm), a lower bound of the distance
+a pure translation must move the platform to reach.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from isocull.orientation import rotation, rotation_columns_xy
+from isocull.robots.base import MatrixSpec, RobotBase
+
+__all__ = ["Stewart", "stewart_geometry", "stewart_jacobian", "stewart_legs"]
+
+
+# Leg i of the hexapod (``paired = 0``) joins base point (pair i // 2, side ±) to the platform
+# point (_HEX_PAIR[i], _HEX_SIDE[i]) of the platform turned by 180°: each base pair's two legs go
+# to the two neighbouring platform pairs (the standard zig-zag of a Gough–Stewart platform).
+_HEX_PAIR = (2, 1, 0, 2, 1, 0)
+_HEX_SIDE = (-1.0, 1.0, -1.0, 1.0, -1.0, 1.0)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _points(p, i, cb, sb, cp, sp):
+    """(base point bx, by; platform point px, py) of leg i; cb, sb = cos, sin η1; cp, sp of η2."""
+    l1, l4, l5, l6, l7, l8 = p[0], p[1], p[2], p[3], p[4], p[5]
+    k = i // 2
+    side = 1.0 if i % 2 == 0 else -1.0
+    # base pair k: direction φ = 0, +η1, −η1 from −j; centre r(sin φ, −cos φ); tangent (cos φ, sin φ)
+    c = 1.0 if k == 0 else cb
+    sn = 0.0 if k == 0 else (sb if k == 1 else -sb)
+    r = l6 if k == 0 else l7
+    bx = r * sn + side * l1 * c
+    by = -r * c + side * l1 * sn
+    if p[8] != 0.0:
+        j = k
+        pside = side
+        turn = 1.0
+    else:
+        j = _HEX_PAIR[i]
+        pside = _HEX_SIDE[i]
+        turn = -1.0
+    c = 1.0 if j == 0 else cp
+    sn = 0.0 if j == 0 else (sp if j == 1 else -sp)
+    r = l4 if j == 0 else l5
+    px = turn * (r * sn + pside * l8 * c)
+    py = turn * (-r * c + pside * l8 * sn)
+    return bx, by, px, py
+
+
+@njit(cache=True, error_model="numpy")
+def _jacobian(p, x, out):
+    # x[6:12]: the first two columns of C, precomputed per pose (pose_extra)
+    c00, c01, c10, c11, c20, c21 = x[6], x[7], x[8], x[9], x[10], x[11]
+    cb = math.cos(p[6])
+    sb = math.sin(p[6])
+    cp = math.cos(p[7])
+    sp = math.sin(p[7])
+    qmin = p[9]
+    qmax = p[10]
+    viol = 0.0
+    for i in range(6):
+        bx, by, px, py = _points(p, i, cb, sb, cp, sp)
+        # a = C o'_i (platform point in base orientation; o'_i has no k component), d = q_p − q_i
+        a0 = c00 * px + c01 * py
+        a1 = c10 * px + c11 * py
+        a2 = c20 * px + c21 * py
+        d0 = x[0] - bx
+        d1 = x[1] - by
+        d2 = x[2]
+        g0 = d0 + a0
+        g1 = d1 + a1
+        g2 = d2 + a2
+        q = math.sqrt(g0 * g0 + g1 * g1 + g2 * g2)  # (A.76)
+        if q < qmin:
+            viol = max(viol, qmin - q)
+        elif q > qmax:
+            viol = max(viol, q - qmax)
+        inv = 1.0 / q
+        out[i, 0] = g0 * inv
+        out[i, 1] = g1 * inv
+        out[i, 2] = g2 * inv
+        # −(d × a) / q  (A.77)
+        out[i, 3] = -(d1 * a2 - d2 * a1) * inv
+        out[i, 4] = -(d2 * a0 - d0 * a2) * inv
+        out[i, 5] = -(d0 * a1 - d1 * a0) * inv
+    return viol
+
+
+def stewart_geometry(l1: float, l4: float, l5: float, l6: float, l7: float, l8: float, eta1: float, eta2: float,
+                     paired: bool = False) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(base points ᵇq_i, platform points ᵖo'_i), each shape (6, 3), in leg order (numpy reference)."""
+    def pair(r: float, phi: float, half: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        c = r * np.array([math.sin(phi), -math.cos(phi), 0.0])
+        t = np.array([math.cos(phi), math.sin(phi), 0.0])
+        return c + half * t, c - half * t
+
+    base = [pair(r, phi, l1) for r, phi in ((l6, 0.0), (l7, eta1), (l7, -eta1))]
+    plat = [pair(r, phi, l8) for r, phi in ((l4, 0.0), (l5, eta2), (l5, -eta2))]
+    B = np.array([pt for pr in base for pt in pr])
+    if paired:
+        P = np.array([pt for pr in plat for pt in pr])
+    else:  # turned by 180°; base pair k's legs reach the two neighbouring platform pairs
+        P = -np.array([plat[j][0 if side > 0 else 1] for j, side in zip(_HEX_PAIR, _HEX_SIDE)])
+    return B, P
+
+
+def stewart_legs(B: ArrayLike, P: ArrayLike, pose: ArrayLike) -> NDArray[np.float64]:
+    """Leg lengths (A.76) for base/platform points (6, 3) at a pose (x, y, z, tip, sweep, roll)."""
+    x = np.asarray(pose, dtype=np.float64)
+    C = rotation(x[3], x[4], x[5])
+    return np.linalg.norm(x[:3] + np.asarray(P) @ C.T - np.asarray(B), axis=1)
+
+
+def stewart_jacobian(B: ArrayLike, P: ArrayLike, pose: ArrayLike) -> NDArray[np.float64]:
+    """J of (A.77), shape (6, 6), from the points and a pose (numpy reference, as printed)."""
+    x = np.asarray(pose, dtype=np.float64)
+    C = rotation(x[3], x[4], x[5])
+    d = x[:3] - np.asarray(B)
+    a = np.asarray(P) @ C.T
+    q = np.linalg.norm(d + a, axis=1)[:, None]
+    return np.hstack([(d + a) / q, -np.cross(d, a) / q])
+
+
+@dataclass(frozen=True)
+class Stewart(RobotBase):
+    """Stewart platform with three leg pairs on the base and on the platform (see the module docstring)."""
+
+    l1: float = 16.5
+    l4: float = 7.0
+    l5: float = 7.0
+    l6: float = 10.0
+    l7: float = 10.0
+    l8: float = 11.55
+    eta1: float = math.radians(118.0)
+    eta2: float = math.radians(118.0)
+    paired: float = 0.0
+    q_min: float = 0.0
+    q_max: float = math.inf
+
+    name: ClassVar[str] = "stewart"
+    pose: ClassVar[tuple[str, ...]] = ("x", "y", "z", "tip", "sweep", "roll")
+    pose_extra: ClassVar[tuple[str, ...]] = ("c00", "c01", "c10", "c11", "c20", "c21")
+
+    @classmethod
+    def prepare_poses(cls, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The first two columns of each pose's C (B.1), the only part the legs need."""
+        return rotation_columns_xy(points[:, 3], points[:, 4], points[:, 5])
+    matrices: ClassVar[dict[str, MatrixSpec]] = {
+        "jacobian": MatrixSpec(6, 6, _jacobian, "q̇ = J [v; ω] (A.77); f = Jᵀ τ", "parallel"),
+    }
+
+    def points(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(base points, platform points), each (6, 3), in leg order."""
+        return stewart_geometry(self.l1, self.l4, self.l5, self.l6, self.l7, self.l8, self.eta1, self.eta2,
+                                bool(self.paired))
