@@ -103,3 +103,25 @@ def test_table_5_4_and_5_7_and_fig_5_8(tmp_path, capsys):
     assert {"fig-5.8.png", "table-5.3.png"} <= {p.name for p in tmp_path.iterdir()}
     md = (tmp_path / "r.md").read_text()
     assert "## table-5.3" in md and "| space A: optimum r |" in md and "--markdown" in md
+
+
+def test_table_5_5_quick_rows_match_or_are_explained():
+    """Table 5.5 (quick): the symmetric optimum, Table 5.8/5.10 claims and the resolution check hold or are explained."""
+    rep = reproduce("table-5.5", quick=True)
+    assert rep.quick
+    assert not rep.unexplained, rep.unexplained
+    q = {r["quantity"]: r for r in rep.rows}
+    assert q["every design but the optimum culled (Table 5.8 total)"]["match"]
+    assert q["Table 5.10: the same optimum from every start"]["match"]
+    assert q["design evaluations within Table 5.9's [minimum, maximum]"]["match"]
+    assert any(r["quantity"].startswith("Table 5.8 loop 0") for r in rep.reported)
+
+
+def test_reproduce_all_leaves_out_the_long_fine_study(capsys):
+    """`reproduce --list` shows table-5.5 and table-5.5-fine; `all` skips the fine one (NOT_IN_ALL)."""
+    from isocull.reproduce import NOT_IN_ALL, REPRODUCTIONS
+
+    assert "table-5.5" in REPRODUCTIONS and "table-5.5-fine" in NOT_IN_ALL
+    assert main(["reproduce", "--list"]) == 0
+    out = capsys.readouterr().out
+    assert "table-5.5 " in out and "table-5.5-fine" in out

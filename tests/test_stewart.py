@@ -198,12 +198,14 @@ def _random_stewart_problem(seed: int) -> dict:
         "L": {"values": [float(v) for v in np.round(rng.uniform(0.4, 1.4, int(rng.integers(1, 3))), 2)]},
         "eta": {"values": [float(v) for v in np.round(rng.uniform(100, 140, int(rng.integers(1, 3))))], "deg": True},
     }
-    lo, hi = sorted(rng.uniform(16, 34, 2))
+    lo = float(rng.uniform(8, 24))  # leg lengths run about 18–40 cm here: some designs reach every pose
+    hi = float(lo + rng.uniform(8, 30)) if rng.random() < 0.5 else 1e3
     return {
         "robot": "stewart", "matrix": "jacobian",
-        "robot_parameters": {"q_min": float(lo), "q_max": float(hi + 4.0), "paired": float(seed % 2)},
-        "design": {"axes": axes, "derived": {"l7": "l6", "l4": "L*l6", "l5": "L*l6", "l8": "L*l1", "eta1": "eta",
-                                             "eta2": "eta"}},
+        "robot_parameters": {"q_min": lo, "q_max": hi, "paired": float(seed % 2)},
+        # paired legs with a similar platform are architecturally singular: halve its separation there
+        "design": {"axes": axes, "derived": {"l7": "l6", "l4": "L*l6", "l5": "L*l6", "l8": "L*l1" if seed % 2 == 0 else "0.5*L*l1",
+                                             "eta1": "eta", "eta2": "eta"}},
         "workspace": {"axes": {"x": {"min": -4, "max": 4, "step": 4.0}, "y": {"min": -4, "max": 4, "step": 4.0},
                                "z": {"min": 20, "max": 30, "step": 5.0}, "roll": {"min": -20, "max": 20, "step": 20, "deg": True}},
                       "solid_angle": {"tip": "tip", "sweep": "sweep", "tip_max_deg": 30, "N": 2}},
@@ -232,4 +234,4 @@ def test_random_stewart_problems_reach_the_unreachable_rule():
         r = exhaustive(Problem.from_study(parse_study(_random_stewart_problem(seed))))
         unreachable += r.unreachable > 0
         nonzero += r.value > 0
-    assert unreachable >= 8 and nonzero >= 4
+    assert unreachable >= 8 and nonzero >= 6

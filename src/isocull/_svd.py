@@ -385,7 +385,7 @@ def extreme_sv(G, m, n, A, diag, off) -> tuple[float, float]:
 CERT_MARGIN = 1e-10
 
 
-@njit(**_OPTS)
+@njit(**_OPTS, inline="always")
 def gram_into(G, m, n, A):
     """The smaller Gram matrix of the leading m×n block of G into A[:k, :k]; returns (k, trace)."""
     k = n if m >= n else m
@@ -405,7 +405,7 @@ def gram_into(G, m, n, A):
     return k, tr
 
 
-@njit(**_OPTS)
+@njit(**_OPTS, inline="always")
 def rayleigh_lower(A, k):
     """A lower bound of λ_max(A): the larger of max diag(A) and the Rayleigh quotient of its column."""
     jm = 0
@@ -427,7 +427,7 @@ def rayleigh_lower(A, k):
     return rq if rq > dm else dm
 
 
-@njit(**_OPTS)
+@njit(**_OPTS, inline="always")
 def shifted_pd(A, k, s, upper, W):
     """True if A − sI (``upper`` False) or sI − A (``upper`` True) has a Cholesky factor (is PD)."""
     for i in range(k):

@@ -138,7 +138,7 @@ def _run(args, out: Console, err: Console) -> int:
 
 
 def _reproduce(args, out: Console) -> int:
-    from isocull.reproduce import REPRODUCTIONS, reproduce
+    from isocull.reproduce import NOT_IN_ALL, REPRODUCTIONS, reproduce
 
     if args.list or not args.id:
         if args.json:
@@ -147,7 +147,7 @@ def _reproduce(args, out: Console) -> int:
             for k, (title, _) in REPRODUCTIONS.items():
                 out.print(f"{k:12s} {title}")
         return 0
-    ids = list(REPRODUCTIONS) if args.id == "all" else [args.id]
+    ids = [k for k in REPRODUCTIONS if k not in NOT_IN_ALL] if args.id == "all" else [args.id]
     reps = []
     for i in ids:
         if not args.json:

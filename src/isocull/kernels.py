@@ -39,6 +39,7 @@ import math
 import numpy as np
 from numba import njit, prange, typeof, types
 
+from isocull import _cache
 from isocull._svd import CERT_MARGIN, MAX_DIM, extreme_sv, gram_into, rayleigh_lower, shifted_pd
 from isocull.expressions import STACK, run_program
 from isocull.orientation import rotation_into
@@ -160,6 +161,27 @@ def _frame_task_matrix(ip, fp, st, x, Tx):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _scale_diagonal(G, Gs, T, sjv, conv, m, n):
+    """Gs = rows and columns of G scaled by diagonal T and sjv; False if an entry is not finite.
+
+    One finiteness test of the sum (NaN and inf propagate), entry by entry only if it fails.
+    """
+    tot = 0.0
+    for i in range(m):
+        r = T[i, i] if conv == 2 else sjv[i]
+        for j in range(n):
+            g = G[i, j] * r * (sjv[j] if conv == 2 else T[j, j])
+            Gs[i, j] = g
+            tot += g
+    if not np.isfinite(tot):
+        for i in range(m):
+            for j in range(n):
+                if not np.isfinite(Gs[i, j]):
+                    return False
+    return True
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def scaled_matrix(mk, p, sjv, x, ip, fp, T, st, G, Gs, Tx):
     """(code, distance, Ĝ): the design matrix at x, normalized (scaling module).
 
@@ -176,29 +198,13 @@ def scaled_matrix(mk, p, sjv, x, ip, fp, T, st, G, Gs, Tx):
         conv = ip[I_CONV]
         H = Gs
         if ip[I_DIAG] != 0 and ip[I_FRAME] == FRAME_BASE:
-            # T diagonal: scale rows and columns in one pass (the usual case: no S'_R); one
-            # finiteness test of the sum (NaN and inf propagate), entry by entry only if it fails
-            tot = 0.0
-            if conv == 2:
-                for i in range(m):
-                    r = T[i, i]
-                    for j in range(n):
-                        g = G[i, j] * r * sjv[j]
-                        Gs[i, j] = g
-                        tot += g
+            # T diagonal (the usual case: no S'_R); 6 × 6 with constant bounds, which the
+            # compiler unrolls (the spatial robots' case)
+            if m == 6 and n == 6:
+                ok = _scale_diagonal(G, Gs, T, sjv, conv, 6, 6)
             else:
-                for i in range(m):
-                    r = sjv[i]
-                    for j in range(n):
-                        g = G[i, j] * T[j, j] * r
-                        Gs[i, j] = g
-                        tot += g
-            if not np.isfinite(tot):
-                for i in range(m):
-                    for j in range(n):
-                        if not np.isfinite(Gs[i, j]):
-                            return 2, 0.0, H
-            return 0, 0.0, H
+                ok = _scale_diagonal(G, Gs, T, sjv, conv, m, n)
+            return (0 if ok else 2), 0.0, H
         TT = T
         if ip[I_FRAME] != FRAME_BASE:
             _frame_task_matrix(ip, fp, st, x, Tx)
@@ -270,6 +276,13 @@ def certify_pose(H, m, n, lo, hi, A, W):
     """
     if not (hi > 0.0 and hi < math.inf and lo < math.inf):
         return False
+    if m == 6 and n == 6:
+        return _certify_pose(H, 6, 6, lo, hi, A, W)
+    return _certify_pose(H, m, n, lo, hi, A, W)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _certify_pose(H, m, n, lo, hi, A, W):
     k, tr = gram_into(H, m, n, A)
     mg = CERT_MARGIN * tr
     if lo > 0.0 and not shifted_pd(A, k, lo * lo * (1.0 + 1e-12) + mg, False, W):
@@ -286,6 +299,13 @@ def certify_cull(H, m, n, u, l, s_hat, A, W):
     λ_min(A) < (ŝ l')², with margins covering the float32 bounds' outward rounding (2⁻²³) and
     the exact path's own rounding, so a certified cull is one the exact path would make too.
     """
+    if m == 6 and n == 6:
+        return _certify_cull(H, 6, 6, u, l, s_hat, A, W)
+    return _certify_cull(H, m, n, u, l, s_hat, A, W)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _certify_cull(H, m, n, u, l, s_hat, A, W):
     k, tr = gram_into(H, m, n, A)
     mg = CERT_MARGIN * tr
     lam = rayleigh_lower(A, k) * (1.0 - 1e-9) - mg
@@ -629,12 +649,19 @@ _ARGS = {
 
 
 def _loop(name: str, ctx: tuple):
-    """The compiled loop ``name`` for ctx's array types (loaded from the disk cache when it can be)."""
+    """The compiled loop ``name`` for ctx's array types (loaded from the disk cache when it can be).
+
+    The cache is stamped with every isocull source file (:mod:`isocull._cache`), so an edit to
+    any module the loops compile in (``_svd``, ``expressions``, …) recompiles them.
+    """
     ct = typeof(ctx)
     key = (name, ct)
     fn = _COMPILED.get(key)
     if fn is None:
-        fn = njit(_ARGS[name](ct), cache=True, parallel=True, error_model="numpy")(_LOOPS[name])
+        fn = njit(parallel=True, error_model="numpy")(_LOOPS[name])
+        _cache.enable(fn, _cache.package_sources())
+        fn.compile(_ARGS[name](ct))
+        fn.disable_compile()  # a robot kernel passed in converts to the function-pointer type
         _COMPILED[key] = fn
     return fn
 
@@ -662,3 +689,9 @@ def build_kernels(matrix_kernel) -> Kernels:
     """The engine for one robot matrix kernel; compiles (or loads) the kernel for :data:`KERNEL_SIGNATURE`."""
     matrix_kernel.compile(KERNEL_SIGNATURE.args)
     return Kernels(matrix_kernel)
+
+
+def stamp_kernel(matrix_kernel) -> None:
+    """Cache a robot kernel stamped with its own module file and isocull's sources (before its first use)."""
+    py_file = getattr(matrix_kernel.py_func.__code__, "co_filename", None)
+    _cache.enable(matrix_kernel, [*(_cache.package_sources()), *([py_file] if py_file else [])])

@@ -18,8 +18,9 @@ from isocull.reproduce.chapter4 import _sec_4_3, _sec_4_4, _table_4_1
 from isocull.reproduce.core import Reproduction, study_path
 from isocull.reproduce.elbow import _fig_3_3, _fig_5_2
 from isocull.reproduce.five_bar import _fig_5_7, _fig_5_8, _table_5_1, _table_5_3, _table_5_4, _table_5_7
+from isocull.reproduce.stewart import _table_5_5, _table_5_5_fine
 
-__all__ = ["REPRODUCTIONS", "Reproduction", "markdown", "reproduce", "study_path"]
+__all__ = ["NOT_IN_ALL", "REPRODUCTIONS", "Reproduction", "markdown", "reproduce", "study_path"]
 
 
 REPRODUCTIONS: dict[str, tuple[str, Callable[..., Reproduction]]] = {
@@ -34,7 +35,11 @@ REPRODUCTIONS: dict[str, tuple[str, Callable[..., Reproduction]]] = {
     "table-5.4": ("Five-bar sensitivity: kinematic GII and inertia index of A and B", _table_5_4),
     "fig-5.8": ("Five-bar solution A: singular values of J and D over the workspace", _fig_5_8),
     "table-5.7": ("Global search : culling effort ratios, rows 1–4", _table_5_7),
+    "table-5.5": ("Stewart platform: optimum, per-loop effort, initial conditions, resolution (Tables 5.5–5.10)", _table_5_5),
+    "table-5.5-fine": ("Stewart platform at half the design spacing, 3.9·10⁸ designs (not in `all`)", _table_5_5_fine),
 }
+#: ids that ``reproduce all`` leaves out (long runs, recorded in the docs instead)
+NOT_IN_ALL = ("table-5.5-fine",)
 
 
 def reproduce(rid: str, quick: bool = False) -> Reproduction:

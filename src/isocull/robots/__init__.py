@@ -44,6 +44,11 @@ def register(cls: type) -> type:
     for attr in ("name", "parameters", "defaults", "pose", "matrices"):
         if not hasattr(cls, attr):
             raise TypeError(f"robot class {cls.__name__} lacks the class attribute {attr!r}")
+    from isocull.kernels import stamp_kernel
+
+    for spec in cls.matrices.values():
+        if not spec.kernel.overloads:  # not compiled yet: cache it stamped with the sources it depends on
+            stamp_kernel(spec.kernel)
     _REGISTRY[cls.name] = cls
     return cls
 
