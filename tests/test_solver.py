@@ -101,3 +101,26 @@ def test_state_is_at_most_nine_bytes_per_design():
     solver = CullingSolver(Problem.from_study(_study()))
     assert solver.state_bytes_per_design == 9.0
     assert solver.ub.dtype == np.float32
+
+
+def test_on_boundary_names_the_axes_whose_edge_holds_the_optimum(capsys):
+    """The optimum of the RR mass study sits inside l1's range only when the range is wide enough."""
+    from isocull.cli import main
+
+    wide = cull(_study())
+    assert set(wide.on_boundary) <= {"l1", "l2"}
+    narrow = cull(_study(design={"axes": {"l1": {"min": 4, "max": 6, "step": 0.2}, "l2": {"values": [8.0]}}}))
+    ex = exhaustive(Problem.from_study(_study(design={"axes": {"l1": {"min": 4, "max": 6, "step": 0.2}, "l2": {"values": [8.0]}}})))
+    assert narrow.on_boundary == ex.on_boundary == ("l1",)  # a one-value axis is never "on the boundary"
+    assert narrow.to_dict()["on_boundary"] == ("l1",)
+    assert wide.on_boundary == ()  # the wide grid's optimum is interior …
+    o = wide.optimum
+    sub = cull(_study(design={"axes": {k: {"values": [o[k] - 0.2, o[k], o[k] + 0.2]} for k in ("l1", "l2")}}))
+    assert sub.optimum == o and sub.on_boundary == ()  # … and stays so on a 3 × 3 grid around it
+
+
+def test_exhaustive_result_fields_are_in_their_places():
+    """wall_s is the search time, warm_start_evaluations 0, loops empty (positional-order regression)."""
+    ex = exhaustive(Problem.from_study(_study()))
+    assert ex.warm_start_evaluations == 0 and isinstance(ex.warm_start_evaluations, int)
+    assert ex.loops == () and ex.wall_s >= 0 and ex.compile_s >= 0

@@ -3,8 +3,9 @@
 Numba invalidates a cached function when *its own* file changes, not when a function it calls
 from another file does, so editing e.g. ``_svd.py`` would leave a stale engine loop in the
 cache. :func:`enable` gives a dispatcher a cache whose source stamp also carries a digest of a
-list of files (the engine's modules; a robot kernel's own module and isocull's), so any edit to
-any of them recompiles. A cache directory that cannot be written falls back to compiling in
+list of files (the engine loops: :data:`ENGINE_MODULES`; a robot kernel: those, every module of
+``isocull.robots`` and the kernel's own file), so an edit to any of them recompiles while an
+edit elsewhere (the CLI, the reproductions, …) keeps the cache. A cache directory that cannot be written falls back to compiling in
 memory, with one warning per process.
 """
 
@@ -23,7 +24,7 @@ from numba.core.caching import (
     UserWideCacheLocator,
 )
 
-__all__ = ["digest", "enable", "package_sources"]
+__all__ = ["ENGINE_MODULES", "digest", "enable", "engine_sources", "robot_sources"]
 
 _DIGESTS: dict[object, str] = {}  # py_func → digest of the files its compiled code depends on
 _warned = False
@@ -41,10 +42,19 @@ def digest(paths: Iterable[str | Path]) -> str:
     return h.hexdigest()
 
 
-def package_sources() -> list[Path]:
-    """Every Python file of the isocull package."""
-    root = Path(__file__).resolve().parent
-    return sorted(root.rglob("*.py"))
+_ROOT = Path(__file__).resolve().parent
+# the modules whose code is compiled into the engine loops (everything they call)
+ENGINE_MODULES = ("kernels.py", "_svd.py", "expressions.py", "orientation.py", "_cache.py")
+
+
+def engine_sources() -> list[Path]:
+    """The isocull files compiled into the engine loops (:data:`ENGINE_MODULES`)."""
+    return [_ROOT / m for m in ENGINE_MODULES]
+
+
+def robot_sources() -> list[Path]:
+    """The engine's files and every module of ``isocull.robots`` (a robot kernel may call any of them)."""
+    return [*engine_sources(), *sorted((_ROOT / "robots").glob("*.py"))]
 
 
 def _stamped(base: type) -> type:

@@ -68,10 +68,26 @@ def bench_kernels(repeats: int = 30, scale: float = 1.0) -> list[dict[str, Any]]
     return rows
 
 
-def bench_studies(ids: tuple[str, ...] = ("rr-mass-fine", "table-4.1-row1", "fig-5.2")) -> list[dict[str, Any]]:
+STUDIES = ("rr-mass-fine", "table-4.1-row1", "fig-5.2", "table-5.5", "table-5.5:certificates=false")
+
+
+def _study(spec: str):
+    """``id`` or ``id:key=value,…`` (``[search]`` overrides, e.g. ``table-5.5:certificates=false``)."""
+    sid, _, over = spec.partition(":")
+    study = load_study(study_path(sid))
+    if over:
+        upd = {}
+        for item in over.split(","):
+            k, _, v = item.partition("=")
+            upd[k] = {"true": True, "false": False}.get(v, v)
+        study = study.model_copy(update={"search": study.search.model_copy(update=upd)})
+    return study
+
+
+def bench_studies(ids: tuple[str, ...] = STUDIES) -> list[dict[str, Any]]:
     rows = []
     for sid in ids:
-        problem = Problem.from_study(load_study(study_path(sid)))
+        problem = Problem.from_study(_study(sid))
         first = CullingSolver(problem).run()  # includes compilation (reported separately)
         warm = CullingSolver(problem)
         res = warm.run()
@@ -137,6 +153,6 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
     return {
         "machine": {"cpus": os.cpu_count(), "numba_threads": threads, "numpy": np.__version__},
         "kernels": bench_kernels(repeats=2 if quick else 30, scale=0.05 if quick else 1.0),
-        "studies": bench_studies(("table-4.1-row1", "fig-5.2") if quick else ("rr-mass-fine", "table-4.1-row1", "fig-5.2")),
+        "studies": bench_studies(("table-4.1-row1", "fig-5.2") if quick else STUDIES),
         "engine": bench_engine(repeats=1 if quick else 3, designs=20_000 if quick else None),
     }

@@ -94,6 +94,9 @@ def _print_result(con: Console, res) -> None:
     t.add_row("wall / compile", f"{res.wall_s:.3f} s / {res.compile_s:.2f} s")
     t.add_row("message", res.message)
     con.print(t)
+    if res.on_boundary:
+        con.print(f"[yellow]warning:[/] the optimum lies on the edge of design axis "
+                  f"{', '.join(res.on_boundary)}: widening its range may improve it")
     if res.loops:
         lt = Table(title="culling loops (Table 5.8)")
         for h in ("loop", "present", "culled", "design evals", "workspace evals", "candidate value", "ŝ"):

@@ -343,6 +343,7 @@ class CullingSolver:
             warm_start_evaluations=int(s.get("warm_evals", 0)),
             wall_s=float(s["wall_s"]),
             compile_s=compile_s,
+            on_boundary=p.design.on_boundary(inc) if inc >= 0 else (),
         )
 
 
@@ -386,7 +387,7 @@ def exhaustive(problem: Problem, *, chunk: int = 1 << 16, callback: Callback | N
     name = INDEX_NAMES[p.index_kind] + ("''" if p.study.augmented else "")
     if bidx < 0:
         return Result(Status.INFEASIBLE, "no design satisfies the constraints", "exhaustive", name, -1, {}, math.nan,
-                      None, None, None, None, N, 0, M, evals, 0, evals, nu, nn, (), wall, compile_s)
+                      None, None, None, None, N, 0, M, evals, 0, evals, nu, nn, wall_s=wall, compile_s=compile_s)
     lo, ilo, hi, ihi, *_ = k.ws_search(bidx, ctx, -math.inf, -1, False, 4096)
     msg = "global optimum of the discrete design space (exhaustive search)"
     if best <= 0:
@@ -395,7 +396,7 @@ def exhaustive(problem: Problem, *, chunk: int = 1 << 16, callback: Callback | N
         Status.OPTIMAL, msg, "exhaustive", name, bidx, p.design_values(bidx), best,
         p.pose(int(ilo)), p.pose(int(ihi)) if p.is_gii else None,
         float(lo) if p.is_gii else None, float(hi) if p.is_gii else None,
-        N, feas, M, evals, 0, evals, nu, nn, (), wall, compile_s,
+        N, feas, M, evals, 0, evals, nu, nn, wall_s=wall, compile_s=compile_s, on_boundary=p.design.on_boundary(bidx),
     )
 
 

@@ -194,6 +194,10 @@ class DesignSpace:
             idx.append(int(np.argmin(np.abs(a.values - v))))
         return int(np.ravel_multi_index(idx, self.shape))
 
+    def on_boundary(self, d: int) -> tuple[str, ...]:
+        """The axes (of more than one value) on whose first or last value design ``d`` lies."""
+        return tuple(a.name for a, i in zip(self.axes, self.unravel(d)) if len(a) > 1 and i in (0, len(a) - 1))
+
     def center(self) -> int:
         """The intermediate design (middle of every axis), the default first candidate (5.3)."""
         return int(np.ravel_multi_index([(len(a) - 1) // 2 for a in self.axes], self.shape))

@@ -651,15 +651,15 @@ _ARGS = {
 def _loop(name: str, ctx: tuple):
     """The compiled loop ``name`` for ctx's array types (loaded from the disk cache when it can be).
 
-    The cache is stamped with every isocull source file (:mod:`isocull._cache`), so an edit to
-    any module the loops compile in (``_svd``, ``expressions``, …) recompiles them.
+    The cache is stamped with the engine's source files (:func:`isocull._cache.engine_sources`),
+    so an edit to any module the loops compile in (``_svd``, ``expressions``, …) recompiles them.
     """
     ct = typeof(ctx)
     key = (name, ct)
     fn = _COMPILED.get(key)
     if fn is None:
         fn = njit(parallel=True, error_model="numpy")(_LOOPS[name])
-        _cache.enable(fn, _cache.package_sources())
+        _cache.enable(fn, _cache.engine_sources())
         fn.compile(_ARGS[name](ct))
         fn.disable_compile()  # a robot kernel passed in converts to the function-pointer type
         _COMPILED[key] = fn
@@ -692,6 +692,6 @@ def build_kernels(matrix_kernel) -> Kernels:
 
 
 def stamp_kernel(matrix_kernel) -> None:
-    """Cache a robot kernel stamped with its own module file and isocull's sources (before its first use)."""
+    """Cache a robot kernel stamped with its own module file and the engine's and robots' sources (before its first use)."""
     py_file = getattr(matrix_kernel.py_func.__code__, "co_filename", None)
-    _cache.enable(matrix_kernel, [*(_cache.package_sources()), *([py_file] if py_file else [])])
+    _cache.enable(matrix_kernel, [*_cache.robot_sources(), *([py_file] if py_file else [])])

@@ -89,6 +89,8 @@ class Result:
             non-finite matrices (treated as singular).
         loops: per-loop rows (culling only).
         wall_s, compile_s: seconds of search and of one-time compilation.
+        on_boundary: design axes on whose first or last value the optimum lies (widening
+            such a range may improve the optimum).
     """
 
     status: Status
@@ -114,6 +116,7 @@ class Result:
     warm_start_evaluations: int = 0
     wall_s: float = 0.0
     compile_s: float = 0.0
+    on_boundary: tuple[str, ...] = ()
 
     @property
     def exhaustive_evaluations(self) -> int:

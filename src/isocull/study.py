@@ -23,7 +23,7 @@ from isocull.designspace import Axis, DesignSpace
 from isocull.errors import ShapeError, StudyError
 from isocull.kernels import (FRAME_BASE, FRAME_PLANAR, FRAME_SPATIAL, INDEX_GII, INDEX_INERTIA, INDEX_INVCOND, Kernels,
                              build_kernels)
-from isocull.robots import get_robot
+from isocull.robots import get_robot, is_file_robot
 from isocull.scaling import Convention, task_matrix, task_scaling
 from isocull.workspace import Workspace, choose_tip_samples, rotational_sample_target, solid_angle_samples
 
@@ -247,7 +247,41 @@ def load_study(path: str | Path) -> Study:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise StudyError("study file", str(p), f"not valid TOML: {exc}") from None
+    robot = data.get("robot")
+    if isinstance(robot, str) and is_file_robot(robot):  # a robot file is relative to the study file
+        path, _, cls = robot.rpartition(":")
+        if not Path(path).expanduser().is_absolute():
+            data["robot"] = f"{(p.parent / path).resolve()}:{cls}"
     return parse_study(data)
+
+
+def _check_kernel(study: Study, spec, design: DesignSpace, workspace: Workspace, initial: int, poses: int = 16) -> None:
+    """Run the matrix kernel on the first candidate at a few poses: it must return a number ≥ 0
+    (or inf), must not raise, and must write nothing outside its declared rows × cols."""
+    from isocull._svd import MAX_DIM
+
+    p = design.template.copy()
+    for a, i in zip(design.axes, design.unravel(initial)):
+        p[design.slots[a.name]] = a.values[i]
+    design.finish(p)
+    out = np.empty((MAX_DIM, MAX_DIM))
+    m, n = spec.rows, spec.cols
+    for j in np.linspace(0, workspace.size - 1, min(poses, workspace.size)).astype(np.int64):
+        x = np.ascontiguousarray(workspace.points[j])
+        out.fill(np.nan)
+        where = f"the {study.matrix!r} kernel at the first candidate and pose {j}"
+        try:
+            r = spec.kernel(p, x, out)
+        except Exception as exc:
+            raise StudyError("robot", study.robot, f"{where} raised {type(exc).__name__}: {exc}") from None
+        if not isinstance(r, float) or math.isnan(r) or r < 0:
+            raise StudyError("robot", study.robot, f"{where} returned {r!r}; a kernel returns 0.0 (reachable) or a "
+                             "distance > 0 (unreachable)")
+        outside = ~np.isnan(out)
+        outside[:m, :n] = False
+        if outside.any():
+            i, k = (int(v) for v in np.argwhere(outside)[0])
+            raise StudyError("robot", study.robot, f"{where} wrote out[{i}, {k}], outside its declared {m}×{n} matrix")
 
 
 @dataclass(frozen=True)
@@ -409,5 +443,11 @@ class Problem:
             init = {k: (math.radians(v) if k in study.design.axes and study.design.axes[k].deg else v)
                     for k, v in study.design.initial.items()}
             initial = design.index_of(init)
-        kernels = build_kernels(spec.kernel)
+        try:
+            kernels = build_kernels(spec.kernel)
+        except Exception as exc:  # a user robot's kernel that numba cannot compile
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise StudyError("robot", study.robot, f"the {study.matrix!r} kernel does not compile for "
+                             f"(p: float64[:], x: float64[:], out: float64[:, :]) -> float: {first}") from None
+        _check_kernel(study, spec, design, workspace, initial)
         return cls(study, robot, design, workspace, kind, m, n, ctx, initial, kernels)

@@ -196,6 +196,9 @@ def _table_5_5(quick: bool = False) -> Reproduction:
     change = 100 * abs(dbl.value - arb.value) / arb.value
     rep.rows.append({"quantity": "GII change between the resolutions, % (match: < 5 %, the thesis's 'resolution is "
                      "adequate')", "thesis": 1.4, "ours": change, "tolerance": 5.0, "match": bool(change < 5.0)})
+    if quick and not rep.rows[-1]["match"]:
+        rep.rows[-1]["explanation"] = ("quick variant: its grid is already 2–4 × coarser than Table 5.5's, so the check "
+                                       "compares 4–8 × the thesis spacing with 2–4 ×; the full run tests the claim")
     worst = max(abs(od[k] - o[k]) / max(abs(o[k]), 1e-9) for k in THESIS) * 100
     rep.report("largest relative parameter change between the resolutions, %", worst, "thesis: 3 %")
     # §5.5: a coarse first guess

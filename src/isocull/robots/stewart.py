@@ -9,26 +9,32 @@ and q̇ = J [ᵇq̇_p; ᵇω_p] with row i of J (A.77)
 
     [ (ᵇq_p − ᵇq_i + ᵇC_p ᵖo'_i)ᵀ / q_i ,  −((ᵇq_p − ᵇq_i) × ᵇC_p ᵖo'_i)ᵀ / q_i ].
 
-Geometry (Fig 5.9 is missing from the text; our reading, chosen because it reproduces the
-thesis's Table 5.5 optimum — see docs/reproduction-notes.md for the readings compared). The
-legs come in three pairs, like the three five-bar linkages of the Inoue platform (A.78), whose
-parameter names this robot shares:
+Geometry (Figs 5.9 and A.10 are missing from the text; the readings compared against the
+thesis's numbers are in docs/reproduction-notes.md, "table-5.5"). The legs come in three
+pairs on the base, placed like the three five-bar linkages of the Inoue platform (A.78),
+whose parameter names this robot shares:
 
 * base: pair 1's centre lies at distance ``l6`` from the base centre on the −j axis, pairs 2
   and 3 at distance ``l7`` in the directions turned by +η1 and −η1 about k from it (so the
   robot is symmetric about the jk plane, as §5.4 and §7.2 require). Each pair's two base
   points sit ``l1`` either side of its centre, along the tangent (like the five-bar's two
   actuators at ±l1, A.83, A.84);
-* platform: both legs of a pair meet at one platform point (a 6-3 platform, as the Inoue's
-  five-bar meets the platform at one vertex): vertex 1 at distance ``l4`` from the platform
-  centre on its −j axis, vertices 2 and 3 at distance ``l5`` turned by ±η2, in the platform's
-  ij plane.
+* platform: the same construction with ``l4``, ``l5``, η2 and half-separation ``l8``, in the
+  platform's ij plane. Two topologies:
+
+  - ``paired = 0`` (default; the reading that reproduces §5.4 best): the standard
+    Gough–Stewart hexapod. The platform pattern is turned by 180° and each base pair's two
+    legs go to two *different* neighbouring platform pairs (the zig-zag). §5.4's "platform
+    similar to the base, scaled by L" is l4 = L·l6, l5 = L·l7, l8 = L·l1, η2 = η1;
+  - ``paired = 1``: base pair k's legs go to platform pair k (the same direction); with
+    ``l8 = 0`` both legs of a pair meet at one platform vertex, the 6-3 platform, which is
+    the Stewart Jacobian inside the Inoue platform's (A.79): chapter 7's likely reading.
 
 Leg order: pair k gives legs 2k−1 (centre + l1·tangent) and 2k (centre − l1·tangent), which
 makes the mirror image about the jk plane swap q1↔q2, q3↔q6 and q4↔q5, the pairing of (7.2).
-§5.4's parametrization (l1, l6, l7, η, L) is the special case l4 = L·l6, l5 = L·l7,
-η1 = η2 = η ("the platform is shaped similarly to the base but is scaled by the ratio L"),
-written in a study as derived parameters of the auxiliary design variable L.
+§5.4's parametrization (l1, l6, l7, η, L) is written in a study as derived parameters of the
+auxiliary design variable L (``isocull/studies/table-5.5.toml``); chapter 7's (l1, l4–l7,
+η1, η2) are the robot's own parameters.
 
 Pose: (x, y, z) the platform origin in the base frame, (tip, sweep, roll) its orientation
 (:mod:`isocull.orientation`, App. B). Lengths in cm, angles in radians. The prismatic limits
