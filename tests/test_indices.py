@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -40,6 +40,7 @@ def test_near_isotropic_and_scaled_matrices():
 
 
 @given(arrays(np.float64, (3, 3), elements=st.floats(-1e3, 1e3)))
+@example(np.array([[0.0, 0.0, 1.0], [1.97658904e-159, 0.0, 1.0], [0.0, 0.0, 1.0]]))  # tiny tail: beta was inf
 def test_3x3_property(G):
     """The 3×3 closed form agrees with numpy on arbitrary (also singular) matrices."""
     smin, smax = indices.extreme_singular_values(G)

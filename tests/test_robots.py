@@ -27,7 +27,10 @@ def test_every_matrix_has_its_declared_shape(name):
     """Each matrix kernel fills exactly rows × cols finite entries at a reachable pose."""
     cls = get_robot(name)
     robot = cls.from_values({})
-    x = np.array([0.0, 0.0] if name == "five-bar" else [3.0, 4.0] + [0.0] * (len(cls.pose) - 2))
+    if len(cls.pose) == 6:  # spatial platforms: 25 cm above the base, where their studies are
+        x = np.array([1.0, 1.0, 25.0, 0.1, 0.2, 0.1])
+    else:
+        x = np.array([0.0, 0.0] if name == "five-bar" else [3.0, 4.0] + [0.0] * (len(cls.pose) - 2))
     for mname, spec in cls.matrices.items():
         G, dist = robot.matrix(mname, x)
         assert G.shape == (spec.rows, spec.cols)

@@ -60,16 +60,19 @@ def _tridiagonalize(A, k, diag, off):
     is kept in column j below the diagonal, which later steps do not touch.
     """
     for j in range(k - 2):
-        alpha2 = 0.0
-        for i in range(j + 1, k):
-            alpha2 += A[i, j] * A[i, j]
+        tail2 = 0.0  # what the reflection must annihilate: column j below the subdiagonal
+        for i in range(j + 2, k):
+            tail2 += A[i, j] * A[i, j]
         x0 = A[j + 1, j]
-        if alpha2 == x0 * x0:
+        # A is scaled to trace 1: a tail below 1e-100 moves no eigenvalue by more than 1e-100,
+        # and reflecting it would divide by a subnormal vnorm2 (beta = inf, NaN everywhere)
+        if tail2 <= 1e-200:
             off[j] = x0
             continue
+        alpha2 = x0 * x0 + tail2
         alpha = -math.sqrt(alpha2) if x0 >= 0.0 else math.sqrt(alpha2)
         A[j + 1, j] = x0 - alpha
-        vnorm2 = alpha2 - x0 * x0 + (x0 - alpha) * (x0 - alpha)
+        vnorm2 = tail2 + (x0 - alpha) * (x0 - alpha)
         beta = 2.0 / vnorm2
         pv = 0.0
         for i in range(j + 1, k):

@@ -123,7 +123,7 @@ def exhaustive_rate(st: dict, designs: int = 1) -> float:
 
 
 def _deg(o: dict[str, float]) -> dict[str, float]:
-    return {k: (math.degrees(v) if k == "eta1" else v) for k, v in o.items()}
+    return {k: (round(math.degrees(v), 9) if k == "eta1" else v) for k, v in o.items()}
 
 
 def _table_5_5(quick: bool = False) -> Reproduction:
@@ -242,7 +242,7 @@ def _table_5_5_fine() -> Reproduction:
     t = time.perf_counter()
     res = cull(parse_study(st))
     wall = time.perf_counter() - t
-    base = results(False)["warm"]
+    base = cull(parse_study(base_study()))  # the shipped study (only this cull of the table-5.5 rows is needed)
     o, ob = _deg(res.optimum), _deg(base.optimum)
     for k in THESIS:
         rep.report(f"optimum {k}", o[k], f"Table 5.5 grid: {ob[k]:g}")

@@ -26,16 +26,19 @@ from isocull.errors import RobotNotFound, StudyError
 from isocull.robots.base import MatrixSpec, Robot, RobotBase
 from isocull.robots.five_bar import FiveBar
 from isocull.robots.five_bar_3dof import FiveBar3
+from isocull.robots.inoue import Inoue
 from isocull.robots.planar_elbow import PlanarElbow, margin_forearm
 from isocull.robots.planar_parallel import PlanarParallel
 from isocull.robots.planar_rpr import PlanarRPR
 from isocull.robots.planar_rr import PlanarRR
 from isocull.robots.planar_rrr import PlanarRRR
 from isocull.robots.stewart import Stewart
+from isocull.robots.twin_pantograph import TwinPantograph
 
 __all__ = [
     "FiveBar",
     "FiveBar3",
+    "Inoue",
     "MatrixSpec",
     "PlanarElbow",
     "PlanarParallel",
@@ -45,6 +48,7 @@ __all__ = [
     "Robot",
     "RobotBase",
     "Stewart",
+    "TwinPantograph",
     "get_robot",
     "is_file_robot",
     "known_robots",
@@ -186,3 +190,5 @@ register(PlanarParallel)
 register(FiveBar)
 register(FiveBar3)
 register(Stewart)
+register(Inoue)
+register(TwinPantograph)
