@@ -125,3 +125,22 @@ def test_reproduce_all_leaves_out_the_long_fine_study(capsys):
     assert main(["reproduce", "--list"]) == 0
     out = capsys.readouterr().out
     assert "table-5.5 " in out and "table-5.5-fine" in out
+
+
+def test_explanations_are_numbered_once_per_text():
+    """Rows sharing an explanation share its number, in JSON, in the markdown and in the table."""
+    from isocull.reproduce import markdown
+    from isocull.reproduce.core import Reproduction
+
+    rep = Reproduction("x", "numbering")
+    rep.row("a", 1.0, 2.0, 0.1)
+    rep.row("b", 1.0, 1.0, 0.1)
+    rep.row("c", 1.0, 3.0, 0.1)
+    rep.row("d", 1.0, 4.0, 0.1)
+    rep.rows[0]["explanation"] = rep.rows[3]["explanation"] = "first reason"
+    rep.rows[2]["explanation"] = "second reason"
+    assert rep.explanations() == ["first reason", "second reason"]
+    assert [r.get("explanation_no") for r in rep.to_dict()["rows"]] == [1, None, 2, 1]
+    md = markdown([rep], "test")
+    assert "no (explained: 1)" in md and "no (explained: 2)" in md
+    assert "1. first reason (rows: a; d)" in md and "2. second reason (rows: c)" in md

@@ -179,15 +179,15 @@ def _reproduce(args, out: Console) -> int:
         for h in ("quantity", "thesis", "ours", "tolerance", "match"):
             t.add_column(h)
         for r in rep.rows:
+            k = rep.explanation_number(r)
             t.add_row(r["quantity"], _fmt(r["thesis"]), _fmt(r["ours"]), _fmt(r["tolerance"]),
-                      (("[green]yes (near-tie)[/]" if r.get("explanation") else "[green]yes[/]") if r["match"]
-                       else ("[yellow]no (explained)[/]" if r.get("explanation") else "[red]NO[/]")))
+                      ((f"[green]yes (near-tie, {k})[/]" if k else "[green]yes[/]") if r["match"]
+                       else (f"[yellow]no (explained: {k})[/]" if k else "[red]NO[/]")))
         for r in rep.reported:
             t.add_row(r["quantity"], "—", _fmt(r["ours"]), "—", r["note"] or "reported")
         out.print(t)
-        for r in rep.rows:
-            if r.get("explanation"):
-                out.print(f"difference — {r['quantity']}: {r['explanation']}")
+        for k, e in enumerate(rep.explanations(), 1):
+            out.print(f"({k}) {e}")
         for n in rep.notes:
             out.print(f"note: {n}")
     for p in plots:

@@ -47,8 +47,23 @@ class Reproduction:
     def match(self) -> bool:
         return all(r["match"] for r in self.rows)
 
+    def explanations(self) -> list[str]:
+        """The distinct explanations, in row order: explanation k (1-based) is ``explanations()[k - 1]``."""
+        out: list[str] = []
+        for r in self.rows:
+            e = r.get("explanation")
+            if e and e not in out:
+                out.append(e)
+        return out
+
+    def explanation_number(self, row: dict[str, Any]) -> int | None:
+        """The number of ``row``'s explanation (rows sharing a text share the number), None without one."""
+        e = row.get("explanation")
+        return self.explanations().index(e) + 1 if e else None
+
     def to_dict(self) -> dict[str, Any]:
-        return {"id": self.id, "title": self.title, "match": self.match, "rows": self.rows,
+        rows = [{**r, "explanation_no": self.explanation_number(r)} if r.get("explanation") else r for r in self.rows]
+        return {"id": self.id, "title": self.title, "match": self.match, "rows": rows,
                 "reported": self.reported, "notes": self.notes, "seconds": self.seconds, "quick": self.quick}
 
 
