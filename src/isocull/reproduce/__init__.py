@@ -85,14 +85,18 @@ def markdown(reps: Sequence[Reproduction], command: str) -> str:
     for r in reps:
         out += ["", f"## {r.id}: {r.title}", "", "| quantity | thesis | ours | tolerance | match |", "|---|---|---|---|---|"]
         for x in r.rows:
-            status = (("yes (near-tie, see below)" if x.get("explanation") else "yes") if x["match"]
-                      else ("no (explained)" if x.get("explanation") else "**NO**"))
+            k = r.explanation_number(x)
+            status = ((f"yes (near-tie, note {k})" if k else "yes") if x["match"]
+                      else (f"no (explained: {k})" if k else "**NO**"))
             out.append(f"| {_cell(x['quantity'])} | {_cell(x['thesis'])} | {_cell(x['ours'])} | {_cell(x['tolerance'])} | {status} |")
         for x in r.reported:
             out.append(f"| {_cell(x['quantity'])} | — | {_cell(x['ours'])} | — | {_cell(x['note'] or 'reported')} |")
-        ex = [x for x in r.rows if x.get("explanation")]
+        ex = r.explanations()
         if ex:
-            out += ["", "Differences and near-ties:", ""] + [f"- {x['quantity']}: {x['explanation']}" for x in ex]
+            out += ["", "Differences and near-ties:", ""]
+            for k, e in enumerate(ex, 1):
+                rows = "; ".join(x["quantity"] for x in r.rows if x.get("explanation") == e)
+                out.append(f"{k}. {e} (rows: {_cell(rows)})")
         if r.notes:
             out += ["", "Conventions and notes:", ""] + [f"- {n}" for n in r.notes]
     return "\n".join(out) + "\n"
