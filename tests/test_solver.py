@@ -124,3 +124,26 @@ def test_exhaustive_result_fields_are_in_their_places():
     ex = exhaustive(Problem.from_study(_study()))
     assert ex.warm_start_evaluations == 0 and isinstance(ex.warm_start_evaluations, int)
     assert ex.loops == () and ex.wall_s >= 0 and ex.compile_s >= 0
+
+
+def test_checkpoint_of_an_older_state_format_is_refused_clearly(tmp_path):
+    """A checkpoint whose state format differs (e.g. the string-keyed dict of format 1) is refused by name."""
+    import json
+
+    ck = tmp_path / "old.npz"
+    problem = Problem.from_study(_study())
+    stop = {"n": 0}
+
+    def cb(ev):
+        stop["n"] += 1
+        return stop["n"] >= 3
+
+    assert CullingSolver(problem, checkpoint=ck, callback=cb).run().status == Status.STOPPED
+    with np.load(ck) as z:
+        arrays = {k: z[k] for k in z.files}
+    meta = json.loads(str(arrays["meta"]))
+    meta["state"] = {"phase": "sweep", "pos": 0, "s_hat": 0.1}  # format 1 had no version
+    arrays["meta"] = np.array(json.dumps(meta))
+    np.savez(ck, **arrays)
+    with pytest.raises(CheckpointError, match="another isocull version"):
+        CullingSolver(problem, checkpoint=ck)

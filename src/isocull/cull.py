@@ -28,9 +28,9 @@ import math
 import os
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -100,8 +100,96 @@ def _value_of(problem: Problem, lo: float, hi: float) -> float:
     return lo
 
 
+@dataclass
+class Incumbent:
+    """The best design so far, p̂ with ŝ (5.5)/(5.17), and where its extremes lie."""
+
+    index: int = -1
+    value: float = -math.inf  # ŝ; −∞ before the first candidate (subsumes 5.1, 5.13, 5.31)
+    sigma_min: float = math.nan
+    sigma_max: float = math.nan
+    x_min: int = -1  # x̲ of (5.4)
+    x_max: int = -1  # x̃ of (5.4), GII only
+
+
+@dataclass
+class PendingLoop:
+    """A candidate's workspace search (5.4)/(5.16), waiting for the design sweep of its loop."""
+
+    loop: int
+    candidate: int
+    candidate_value: float
+    complete: bool
+    present: int
+    removed: int
+    workspace_evaluations: int
+
+
+@dataclass
+class SweepProgress:
+    """The design sweep (5.6)–(5.8) in progress: position, culls, and the best bound seen (5.8)."""
+
+    pos: int = 0
+    culled: int = 0
+    evaluations: int = 0
+    best: float = -math.inf
+    best_index: int = -1
+
+
+@dataclass
+class SolverState:
+    """Everything but the per-design arrays; checkpointed as JSON (``VERSION`` guards the format)."""
+
+    VERSION: ClassVar[int] = 2
+
+    phase: str = "init"  # init → workspace ⇄ sweep → done
+    init_pos: int = 0  # designs checked against the constraints so far
+    feasible: int = 0
+    first_feasible: int = -1
+    loop: int = 0
+    candidate: int = -1  # p_i
+    incumbent: Incumbent = field(default_factory=Incumbent)
+    x_a: int = -1  # the sweep's poses: x̲_i and (GII) x̃_i
+    x_b: int = -1
+    pending: PendingLoop | None = None
+    sweep: SweepProgress | None = None
+    loops: list[dict[str, Any]] = field(default_factory=list)
+    unreachable: int = 0
+    nonfinite: int = 0
+    design_evaluations: int = 0
+    workspace_evaluations: int = 0
+    warm_start_evaluations: int = 0
+    wall_s: float = 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        return {"version": self.VERSION, **asdict(self)}
+
+    @classmethod
+    def from_json(cls, d: dict[str, Any], where: str) -> "SolverState":
+        if d.get("version") != cls.VERSION:
+            raise CheckpointError(f"checkpoint {where}: written by another isocull version (state format "
+                                  f"{d.get('version', 1)}, this one {cls.VERSION}); remove it and run again")
+        d = dict(d)
+        d.pop("version")
+        inc = Incumbent(**d.pop("incumbent"))
+        pending = d.pop("pending")
+        sweep = d.pop("sweep")
+        return cls(**d, incumbent=inc, pending=PendingLoop(**pending) if pending else None,
+                   sweep=SweepProgress(**sweep) if sweep else None)
+
+
+class _Stopped(Exception):
+    """The callback asked to stop (raised inside a phase, caught by :meth:`CullingSolver.run`)."""
+
+
 class CullingSolver:
     """Stepwise culling solver with checkpoint/resume.
+
+    One method per step of §5.2: :meth:`_initial_candidate` (feasibility and p₀, 5.3),
+    :meth:`_workspace_search` ((5.4)/(5.16) and the incumbent update (5.5)/(5.17)) and
+    :meth:`_design_sweep` ((5.6)–(5.8)/(5.18)–(5.20), the stop test (5.10)/(5.22)). The state
+    is a :class:`SolverState` plus three arrays over design indices (σ_min upper bounds,
+    σ_max lower bounds, alive flags).
 
     Args:
         problem: from :meth:`Problem.from_study`.
@@ -128,31 +216,7 @@ class CullingSolver:
         self.ub = np.full(N, np.inf, dtype=np.float32)
         self.lb = np.zeros(N if problem.is_gii else 1, dtype=np.float32)
         self.alive = np.zeros(N, dtype=np.uint8)
-        self.s: dict[str, Any] = {
-            "phase": "init",
-            "pos": 0,
-            "feasible": 0,
-            "first": -1,
-            "loop": 0,
-            "cand": -1,
-            "inc": -1,
-            "s_hat": -math.inf,
-            "inc_lo": math.nan,
-            "inc_hi": math.nan,
-            "inc_xlo": -1,
-            "inc_xhi": -1,
-            "xa": -1,
-            "xb": -1,
-            "row": None,
-            "acc": None,
-            "loops": [],
-            "unreachable": 0,
-            "nonfinite": 0,
-            "design_evals": 0,
-            "ws_evals": 0,
-            "warm_evals": 0,
-            "wall_s": 0.0,
-        }
+        self.st = SolverState()
         self._last_save = time.monotonic()
         if self.checkpoint is not None and self.checkpoint.exists():
             self._load()
@@ -166,7 +230,7 @@ class CullingSolver:
         if self.checkpoint is None:
             return
         tmp = self.checkpoint.with_name(self.checkpoint.name + ".tmp.npz")
-        meta = json.dumps({"fingerprint": self.p.study.fingerprint(), "N": self.N, "state": self.s})
+        meta = json.dumps({"fingerprint": self.p.study.fingerprint(), "N": self.N, "state": self.st.to_json()})
         np.savez(tmp, ub=self.ub, lb=self.lb, alive=self.alive, meta=np.array(meta))
         os.replace(tmp, self.checkpoint)
         self._last_save = time.monotonic()
@@ -186,164 +250,178 @@ class CullingSolver:
             )
         if ub.shape != self.ub.shape or lb.shape != self.lb.shape or alive.shape != self.alive.shape:
             raise CheckpointError(f"checkpoint {self.checkpoint}: state arrays have the wrong shape")
+        try:
+            self.st = SolverState.from_json(meta["state"], str(self.checkpoint))
+        except (KeyError, TypeError) as exc:
+            raise CheckpointError(f"checkpoint {self.checkpoint}: the state cannot be read ({exc})") from None
         self.ub[:], self.lb[:], self.alive[:] = ub, lb, alive
-        self.s = meta["state"]
 
     def _maybe_save(self, force: bool = False) -> None:
         if self.checkpoint is not None and (force or time.monotonic() - self._last_save >= self.interval):
             self._save()
 
-    def _report(self, phase: str, done: int, total: int) -> bool:
-        if self.callback is None:
-            return False
-        s = self.s
-        return bool(self.callback(Progress(phase, s["loop"], done, total, s["s_hat"], s["feasible"])))
+    def _progress(self, phase: str, done: int, total: int) -> None:
+        """Checkpoint if due and report; raise :class:`_Stopped` if the callback asks to stop."""
+        self._maybe_save()
+        if self.callback is not None:
+            st = self.st
+            if self.callback(Progress(phase, st.loop, done, total, st.incumbent.value, st.feasible)):
+                raise _Stopped
 
     # -- the algorithm ------------------------------------------------------------
     def run(self) -> Result:
         """Run (or resume) to the end, or until the callback asks to stop."""
-        p, s, k, ctx = self.p, self.s, self.p.kernels, self.p.ctx
-        compile_s = _compile_time(p)
-        t0 = time.perf_counter() - s["wall_s"]
-        chunk = p.study.search.chunk
-        block = p.study.search.block
-        truncate = p.study.search.truncate
-
-        def stop() -> Result:
-            s["wall_s"] = time.perf_counter() - t0
+        compile_s = _compile_time(self.p)
+        t0 = time.perf_counter() - self.st.wall_s
+        steps = {"init": self._initial_candidate, "workspace": self._workspace_search, "sweep": self._design_sweep}
+        try:
+            while self.st.phase != "done":
+                steps[self.st.phase]()
+        except _Stopped:
+            self.st.wall_s = time.perf_counter() - t0
             self._save()
             return self._result(Status.STOPPED, "stopped by the callback; run again with the checkpoint to resume", compile_s)
+        self.st.wall_s = time.perf_counter() - t0
+        self._maybe_save(force=True)
+        if self.callback is not None:
+            self.callback(Progress("done", self.st.loop, self.N, self.N, self.st.incumbent.value, self.st.feasible))
+        if self.st.feasible == 0:
+            return self._result(Status.INFEASIBLE, "no design satisfies the constraints", compile_s)
+        msg = "certified optimum of the discrete design space"
+        if self.st.incumbent.value <= 0:
+            msg += "; every design is singular or unreachable somewhere in the workspace (value 0 or below)"
+        return self._result(Status.OPTIMAL, msg, compile_s)
 
-        while True:
-            if s["phase"] == "init":
-                while s["pos"] < self.N:
-                    end = min(self.N, s["pos"] + chunk)
-                    if p.design.constraints:
-                        cnt, first = k.init_alive(s["pos"], end, ctx, self.alive)
-                    else:  # no constraint: every design is feasible, nothing to decode
-                        self.alive[s["pos"]:end] = 1
-                        cnt, first = end - s["pos"], s["pos"]
-                    s["feasible"] += int(cnt)
-                    if s["first"] < 0 and first >= 0:
-                        s["first"] = int(first)
-                    s["pos"] = end
-                    self._maybe_save()
-                    if self._report("init", end, self.N):
-                        return stop()
-                if s["feasible"] == 0:
-                    s["phase"] = "done"
-                    continue
-                init = p.initial if self.alive[p.initial] else s["first"]
-                if p.study.search.warm_start > 1:
-                    guess, s["warm_evals"] = _warm_start(p)
-                    if guess >= 0 and self.alive[guess]:
-                        init = guess
-                s["cand"] = int(init)
-                s["phase"] = "workspace"
-            elif s["phase"] == "workspace":
-                cand = s["cand"]
-                lo, ilo, hi, ihi, ev, nu, nn, complete = k.ws_search(
-                    cand, ctx, s["s_hat"], s["inc"], truncate, block
-                )
-                s["ws_evals"] += int(ev)
-                s["unreachable"] += int(nu)
-                s["nonfinite"] += int(nn)
-                value = _value_of(p, lo, hi)
-                present = s["feasible"] - sum(r["culled"] for r in s["loops"])
-                removed = 0
-                if complete and (value > s["s_hat"] or (value == s["s_hat"] and cand < s["inc"]) or s["inc"] < 0):
-                    if s["inc"] >= 0:
-                        self.alive[s["inc"]] = 0
-                        removed += 1
-                    s.update(inc=cand, s_hat=value, inc_lo=lo, inc_hi=hi, inc_xlo=int(ilo), inc_xhi=int(ihi))
-                else:
-                    self.alive[cand] = 0
-                    removed += 1
-                s["row"] = {
-                    "loop": s["loop"], "candidate": cand, "candidate_value": value, "complete": bool(complete),
-                    "present": present, "removed": removed, "workspace_evaluations": int(ev),
-                }
-                s["xa"] = int(ilo)
-                s["xb"] = int(ihi) if p.is_gii else -1
-                s["acc"] = {"pos": 0, "culled": 0, "evals": 0, "best": -math.inf, "bidx": -1}
-                s["phase"] = "sweep"
-                self._maybe_save()
-                if self._report("workspace", s["loop"], s["loop"]):
-                    return stop()
-            elif s["phase"] == "sweep":
-                acc = s["acc"]
-                while acc["pos"] < self.N:
-                    end = min(self.N, acc["pos"] + chunk)
-                    _pres, cul, ev, best, bidx, nu, nn = k.design_sweep(
-                        acc["pos"], end, ctx, self.ub, self.lb, self.alive, s["xa"], s["xb"], s["s_hat"], s["inc"]
-                    )
-                    acc["culled"] += int(cul)
-                    acc["evals"] += int(ev)
-                    s["unreachable"] += int(nu)
-                    s["nonfinite"] += int(nn)
-                    if bidx >= 0 and (best > acc["best"] or (best == acc["best"] and bidx < acc["bidx"]) or acc["bidx"] < 0):
-                        acc["best"], acc["bidx"] = float(best), int(bidx)
-                    acc["pos"] = end
-                    self._maybe_save()
-                    if self._report("sweep", end, self.N):
-                        return stop()
-                row = s["row"]
-                s["design_evals"] += acc["evals"]
-                s["loops"].append(
-                    {
-                        "loop": row["loop"], "candidate": row["candidate"], "candidate_value": row["candidate_value"],
-                        "complete": row["complete"], "incumbent": s["inc"], "incumbent_value": s["s_hat"],
-                        "present": row["present"], "culled": row["removed"] + acc["culled"],
-                        "design_evaluations": acc["evals"], "workspace_evaluations": row["workspace_evaluations"],
-                        "x_min": s["xa"], "x_max": s["xb"],
-                    }
-                )
-                s["loop"] += 1
-                if acc["bidx"] < 0:
-                    s["phase"] = "done"
-                else:
-                    s["cand"] = acc["bidx"]
-                    s["phase"] = "workspace"
-            else:  # done
-                s["wall_s"] = time.perf_counter() - t0
-                self._maybe_save(force=True)
-                self._report("done", self.N, self.N)
-                if s["feasible"] == 0:
-                    return self._result(Status.INFEASIBLE, "no design satisfies the constraints", compile_s)
-                msg = "certified optimum of the discrete design space"
-                if s["s_hat"] <= 0:
-                    msg += "; every design is singular or unreachable somewhere in the workspace (value 0 or below)"
-                return self._result(Status.OPTIMAL, msg, compile_s)
+    def _initial_candidate(self) -> None:
+        """Mark the designs meeting the constraints alive and choose p₀ (5.3).
+
+        p₀ is the study's first candidate (default: the middle of every axis), or the first
+        feasible design if that one is not, or §5.5's good first guess (``warm_start``).
+        """
+        p, st, k = self.p, self.st, self.p.kernels
+        chunk = p.study.search.chunk
+        while st.init_pos < self.N:
+            end = min(self.N, st.init_pos + chunk)
+            if p.design.constraints:
+                cnt, first = k.init_alive(st.init_pos, end, p.ctx, self.alive)
+            else:  # no constraint: every design is feasible, nothing to decode
+                self.alive[st.init_pos:end] = 1
+                cnt, first = end - st.init_pos, st.init_pos
+            st.feasible += int(cnt)
+            if st.first_feasible < 0 and first >= 0:
+                st.first_feasible = int(first)
+            st.init_pos = end
+            self._progress("init", end, self.N)
+        if st.feasible == 0:
+            st.phase = "done"
+            return
+        init = p.initial if self.alive[p.initial] else st.first_feasible
+        if p.study.search.warm_start > 1:
+            guess, st.warm_start_evaluations = _warm_start(p)
+            if guess >= 0 and self.alive[guess]:
+                init = guess
+        st.candidate = int(init)
+        st.phase = "workspace"
+
+    def _workspace_search(self) -> None:
+        """(5.4)/(5.16): the candidate's extremes over the whole workspace, then (5.5)/(5.17).
+
+        The search stops once the candidate is proven no better than ŝ (§5.5, ``truncate``);
+        a complete search that beats ŝ (or ties it with a smaller index) makes it the incumbent,
+        and the old incumbent or the beaten candidate is culled.
+        """
+        p, st = self.p, self.st
+        inc, cand = st.incumbent, st.candidate
+        lo, ilo, hi, ihi, ev, nu, nn, complete = p.kernels.ws_search(
+            cand, p.ctx, inc.value, inc.index, p.study.search.truncate, p.study.search.block
+        )
+        st.workspace_evaluations += int(ev)
+        st.unreachable += int(nu)
+        st.nonfinite += int(nn)
+        value = _value_of(p, lo, hi)
+        present = st.feasible - sum(r["culled"] for r in st.loops)
+        removed = 0
+        if complete and (value > inc.value or (value == inc.value and cand < inc.index) or inc.index < 0):
+            if inc.index >= 0:
+                self.alive[inc.index] = 0
+                removed += 1
+            st.incumbent = Incumbent(cand, value, lo, hi, int(ilo), int(ihi))
+        else:
+            self.alive[cand] = 0
+            removed += 1
+        st.pending = PendingLoop(st.loop, cand, value, bool(complete), present, removed, int(ev))
+        st.x_a = int(ilo)
+        st.x_b = int(ihi) if p.is_gii else -1
+        st.sweep = SweepProgress()
+        st.phase = "sweep"
+        self._progress("workspace", st.loop, st.loop)
+
+    def _design_sweep(self) -> None:
+        """(5.6)–(5.8)/(5.18)–(5.20): every live design at x̲_i (and x̃_i), then (5.10)/(5.22).
+
+        Each design's bound is pushed down and the design culled once it falls below ŝ; the
+        live design with the best bound is the next candidate p_{i+1}; none left: done.
+        """
+        p, st, k = self.p, self.st, self.p.kernels
+        sw, chunk = st.sweep, p.study.search.chunk
+        while sw.pos < self.N:
+            end = min(self.N, sw.pos + chunk)
+            _present, cul, ev, best, bidx, nu, nn = k.design_sweep(
+                sw.pos, end, p.ctx, self.ub, self.lb, self.alive, st.x_a, st.x_b, st.incumbent.value, st.incumbent.index
+            )
+            sw.culled += int(cul)
+            sw.evaluations += int(ev)
+            st.unreachable += int(nu)
+            st.nonfinite += int(nn)
+            if bidx >= 0 and (best > sw.best or (best == sw.best and bidx < sw.best_index) or sw.best_index < 0):
+                sw.best, sw.best_index = float(best), int(bidx)
+            sw.pos = end
+            self._progress("sweep", end, self.N)
+        row = st.pending
+        st.design_evaluations += sw.evaluations
+        st.loops.append({
+            "loop": row.loop, "candidate": row.candidate, "candidate_value": row.candidate_value,
+            "complete": row.complete, "incumbent": st.incumbent.index, "incumbent_value": st.incumbent.value,
+            "present": row.present, "culled": row.removed + sw.culled,
+            "design_evaluations": sw.evaluations, "workspace_evaluations": row.workspace_evaluations,
+            "x_min": st.x_a, "x_max": st.x_b,
+        })
+        st.loop += 1
+        if sw.best_index < 0:
+            st.phase = "done"
+        else:
+            st.candidate = sw.best_index
+            st.phase = "workspace"
 
     def _result(self, status: Status, message: str, compile_s: float) -> Result:
-        p, s = self.p, self.s
-        inc = s["inc"]
-        loops = tuple(LoopRow(**r) for r in s["loops"])
+        p, st = self.p, self.st
+        inc = st.incumbent
+        ok = inc.index >= 0
         return Result(
             status=status,
             message=message,
             method="culling",
             index=INDEX_NAMES[p.index_kind] + ("''" if p.study.augmented else ""),
-            design_index=inc,
-            optimum=p.design_values(inc) if inc >= 0 else {},
-            value=float(s["s_hat"]) if inc >= 0 else math.nan,
-            x_min=p.pose(s["inc_xlo"]) if inc >= 0 else None,
-            x_max=p.pose(s["inc_xhi"]) if (inc >= 0 and p.is_gii) else None,
-            sigma_min=float(s["inc_lo"]) if (inc >= 0 and p.is_gii) else None,
-            sigma_max=float(s["inc_hi"]) if (inc >= 0 and p.is_gii) else None,
+            design_index=inc.index,
+            optimum=p.design_values(inc.index) if ok else {},
+            value=float(inc.value) if ok else math.nan,
+            x_min=p.pose(inc.x_min) if ok else None,
+            x_max=p.pose(inc.x_max) if (ok and p.is_gii) else None,
+            sigma_min=float(inc.sigma_min) if (ok and p.is_gii) else None,
+            sigma_max=float(inc.sigma_max) if (ok and p.is_gii) else None,
             N=self.N,
-            N_feasible=int(s["feasible"]),
+            N_feasible=int(st.feasible),
             M=p.workspace.size,
-            evaluations=int(s["design_evals"] + s["ws_evals"] + s.get("warm_evals", 0)),
-            design_evaluations=int(s["design_evals"]),
-            workspace_evaluations=int(s["ws_evals"]),
-            unreachable=int(s["unreachable"]),
-            nonfinite=int(s["nonfinite"]),
-            loops=loops,
-            warm_start_evaluations=int(s.get("warm_evals", 0)),
-            wall_s=float(s["wall_s"]),
+            evaluations=int(st.design_evaluations + st.workspace_evaluations + st.warm_start_evaluations),
+            design_evaluations=int(st.design_evaluations),
+            workspace_evaluations=int(st.workspace_evaluations),
+            unreachable=int(st.unreachable),
+            nonfinite=int(st.nonfinite),
+            loops=tuple(LoopRow(**r) for r in st.loops),
+            warm_start_evaluations=int(st.warm_start_evaluations),
+            wall_s=float(st.wall_s),
             compile_s=compile_s,
-            on_boundary=p.design.on_boundary(inc) if inc >= 0 else (),
+            on_boundary=p.design.on_boundary(inc.index) if ok else (),
         )
 
 

@@ -317,8 +317,20 @@ def _fig_5_8(rep, d: Path) -> list[Path]:
     return [p]
 
 
+def _figures_devices() -> dict:
+    from isocull.plots_devices import FIGURES
+
+    return FIGURES
+
+
+def _figures_pen() -> dict:
+    from isocull.plots_pen import FIGURES
+
+    return FIGURES
+
+
 _FIGURES = {"fig-3.3": _fig_3_4, "fig-5.2": _fig_5_2_to_5_5, "sec-4.3": _fig_4_3_4_4, "sec-4.4": _fig_4_6_4_7, "fig-5.7": _fig_5_7,
-            "table-5.3": _table_5_3, "fig-5.8": _fig_5_8}
+            "table-5.3": _table_5_3, "fig-5.8": _fig_5_8, **_figures_devices(), **_figures_pen()}
 
 
 def reproduction_figures(rep, out_dir: str | Path) -> list[str]:

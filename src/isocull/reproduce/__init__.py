@@ -15,6 +15,8 @@ from collections.abc import Callable, Sequence
 
 from isocull.errors import StudyError
 from isocull.reproduce.chapter4 import _sec_4_3, _sec_4_4, _table_4_1
+from isocull.reproduce import devices as _devices
+from isocull.reproduce import pen as _pen
 from isocull.reproduce.core import Reproduction, study_path
 from isocull.reproduce.elbow import _fig_3_3, _fig_5_2
 from isocull.reproduce.five_bar import _fig_5_7, _fig_5_8, _table_5_1, _table_5_3, _table_5_4, _table_5_7
@@ -37,9 +39,11 @@ REPRODUCTIONS: dict[str, tuple[str, Callable[..., Reproduction]]] = {
     "table-5.7": ("Global search : culling effort ratios, rows 1–4", _table_5_7),
     "table-5.5": ("Stewart platform: optimum, per-loop effort, initial conditions, resolution (Tables 5.5–5.10)", _table_5_5),
     "table-5.5-fine": ("Stewart platform at half the design spacing, 3.9·10⁸ designs (not in `all`)", _table_5_5_fine),
+    **_devices.REPRODUCTIONS,  # chapter 7: device comparison (fig-7.4, fig-7.5, tables 7.2–7.4)
+    **_pen.REPRODUCTIONS,  # chapter 7: the 5-DOF pen (tables 7.6–7.8, fig-7.6)
 }
 #: ids that ``reproduce all`` leaves out (long runs, recorded in the docs instead)
-NOT_IN_ALL = ("table-5.5-fine",)
+NOT_IN_ALL = ("table-5.5-fine", *_devices.NOT_IN_ALL, *_pen.NOT_IN_ALL)
 
 
 def reproduce(rid: str, quick: bool = False) -> Reproduction:
