@@ -131,3 +131,5 @@ def test_bench_quick_json(capsys):
     e = b["engine"]
     assert e["designs"] == 20_000 and e["poses"] == 5151
     assert all(e[k] > 0 for k in ("sweep_ns_per_design", "exhaustive_ns_per_pair", "sweep_ns_per_design_1thread"))
+    st = b["startup"]
+    assert st["first_s"] > 0 and st["second_process_s"] > 0

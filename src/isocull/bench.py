@@ -68,7 +68,7 @@ def bench_kernels(repeats: int = 30, scale: float = 1.0) -> list[dict[str, Any]]
     return rows
 
 
-STUDIES = ("rr-mass-fine", "table-4.1-row1", "fig-5.2", "table-5.5", "table-5.5:certificates=false")
+STUDIES = ("rr-mass-fine", "table-4.1-row1", "fig-5.2", "table-5.5", "table-5.5:certificates=false", "table-7.2")
 
 
 def _study(spec: str):
@@ -90,8 +90,11 @@ def bench_studies(ids: tuple[str, ...] = STUDIES) -> list[dict[str, Any]]:
         problem = Problem.from_study(_study(sid))
         first = CullingSolver(problem).run()  # includes compilation (reported separately)
         warm = CullingSolver(problem)
-        res = warm.run()
-        assert res.design_index == first.design_index and res.value == first.value
+        if first.compile_s < 1.0:  # loaded from the disk cache: the first run was already warm
+            res = first
+        else:
+            res = warm.run()
+            assert res.design_index == first.design_index and res.value == first.value
         rows.append({
             "id": sid,
             "N": res.N,
@@ -147,6 +150,26 @@ def bench_engine(repeats: int = 3, designs: int | None = None) -> dict[str, Any]
     return row
 
 
+def bench_startup(study: str = "table-4.1-row1", repeats: int = 2) -> dict[str, Any]:
+    """Wall seconds of ``python -m isocull run STUDY --json`` in fresh processes (issue 9: ≤ 3 s).
+
+    The first run may compile what is not cached yet; the best of the later ones is the
+    figure: a new process that loads the engine from the on-disk cache.
+    """
+    import subprocess
+    import sys
+    import time
+
+    cmd = [sys.executable, "-m", "isocull", "run", str(study_path(study)), "--json"]
+    times = []
+    for _ in range(repeats + 1):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        times.append(time.perf_counter() - t0)
+    return {"study": study, "command": "python -m isocull run <study> --json", "first_s": times[0],
+            "second_process_s": min(times[1:])}
+
+
 def run_bench(quick: bool = False) -> dict[str, Any]:
     """Everything ``isocull bench --json`` prints."""
     threads = numba.get_num_threads()
@@ -155,4 +178,5 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         "kernels": bench_kernels(repeats=2 if quick else 30, scale=0.05 if quick else 1.0),
         "studies": bench_studies(("table-4.1-row1", "fig-5.2") if quick else STUDIES),
         "engine": bench_engine(repeats=1 if quick else 3, designs=20_000 if quick else None),
+        "startup": bench_startup(repeats=1 if quick else 2),
     }
