@@ -109,7 +109,7 @@ class ScalingSpec(_Model):
     """S'_T (``task``), S'_R (``task_rotation_deg`` or ``task_rotation``) and S_J (``joint``)."""
 
     convention: Literal["parallel", "mass", "serial", "velocity"] | None = None
-    task: list[float] | None = None
+    task: list[float] | str | None = None  # or a preset name of isocull.haptics.hand, e.g. "hand-force"
     task_rotation_deg: float = 0.0
     task_rotation: list[list[float]] | None = None
     task_frame: Literal["base", "end-effector"] = "base"
@@ -403,7 +403,15 @@ class Problem:
             workspace = workspace.with_columns(extra)
 
         # scaling
-        task = sc.task if sc.task is not None else [1.0] * task_dim
+        if isinstance(sc.task, str):
+            from isocull.haptics.hand import task_preset
+
+            task = task_preset(sc.task)
+            if len(task) != task_dim:
+                raise ShapeError("scaling.task", (len(task),), f"({task_dim},): the preset {sc.task!r} has {len(task)} "
+                                 f"entries, the {m}×{n} {study.matrix} has {task_dim} task axes")
+        else:
+            task = sc.task if sc.task is not None else [1.0] * task_dim
         if len(task) != task_dim:
             raise ShapeError("scaling.task", (len(task),), f"({task_dim},): one maximum per task axis of the {m}×{n} {study.matrix}")
         rot_col, frame = -1, FRAME_BASE
