@@ -41,7 +41,7 @@ from numba import njit
 from isocull.robots.base import MatrixSpec, RobotBase
 from isocull.robots.planar_elbow import add_congruence_inv_2x2
 
-__all__ = ["FiveBar", "annulus_gap", "five_bar_point", "tube_sizing"]
+__all__ = ["FiveBar", "annulus_gap", "arm_angle_gradient", "five_bar_point", "tube_sizing"]
 
 RHO_2024_T4 = 2.768  # g/cm³ (A.62)
 E_2024_T4 = 2.758e11  # g/(cm s²) (A.62)
@@ -77,6 +77,30 @@ def annulus_gap(a, c, d):
     if d < abs(a - c):
         return abs(a - c) - d
     return 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def arm_angle_gradient(bx, a, c, px, py, sigma):
+    """One arm at its pivot bx: (gap outside its annulus, actuator angle, ∂φ/∂x_plane, ∂φ/∂y_plane).
+
+    φ = atan2(py, px − bx) + σ acos((a² − c² + d²)/(2ad)) (A.18, A.19; proximal a, distal c);
+    its gradient is a row of (A.52).
+    """
+    dx = px - bx
+    dy = py
+    d2 = dx * dx + dy * dy
+    d = math.sqrt(d2)
+    gap = annulus_gap(a, c, d)
+    if gap > 0.0:
+        return gap, 0.0, 0.0, 0.0
+    num = a * a - c * c + d2
+    u = min(1.0, max(-1.0, num / (2.0 * a * d)))
+    phi = math.atan2(dy, dx) + sigma * math.acos(u)
+    root = 4.0 * a * a * d2 - num * num
+    if root < 0.0:
+        root = 0.0
+    k = -sigma * (d2 - a * a + c * c) / (d2 * math.sqrt(root)) if root > 0.0 else math.inf
+    return 0.0, phi, -dy / d2 + k * dx, dx / d2 + k * dy
 
 
 @njit(cache=True, error_model="numpy")

@@ -75,36 +75,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from isocull.orientation import rotation, rotation_columns_xy
 from isocull.robots.base import MatrixSpec, RobotBase
-from isocull.robots.five_bar import annulus_gap
+from isocull.robots.five_bar import arm_angle_gradient as _arm
 
 __all__ = ["Inoue", "inoue_geometry", "inoue_ik", "inoue_jacobian", "MIRROR_ACTUATORS"]
 
 #: q index of the mirror image (x → −x) of each actuator: q1↔q2, q3↔q6, q4↔q5.
 MIRROR_ACTUATORS = (1, 0, 5, 4, 3, 2)
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _arm(bx, a, c, px, py, sigma):
-    """One arm at its pivot bx: (gap outside its annulus, actuator angle, ∂φ/∂x_plane, ∂φ/∂y_plane).
-
-    φ = atan2(py, px − bx) + σ acos((a² − c² + d²)/(2ad)) (A.18, A.19; proximal a, distal c);
-    its gradient is a row of (A.52).
-    """
-    dx = px - bx
-    dy = py
-    d2 = dx * dx + dy * dy
-    d = math.sqrt(d2)
-    gap = annulus_gap(a, c, d)
-    if gap > 0.0:
-        return gap, 0.0, 0.0, 0.0
-    num = a * a - c * c + d2
-    u = min(1.0, max(-1.0, num / (2.0 * a * d)))
-    phi = math.atan2(dy, dx) + sigma * math.acos(u)
-    root = 4.0 * a * a * d2 - num * num
-    if root < 0.0:
-        root = 0.0
-    k = -sigma * (d2 - a * a + c * c) / (d2 * math.sqrt(root)) if root > 0.0 else math.inf
-    return 0.0, phi, -dy / d2 + k * dx, dx / d2 + k * dy
 
 
 @njit(cache=True, error_model="numpy")

@@ -93,7 +93,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from isocull.orientation import rotation, rotation_columns_xy
 from isocull.robots.base import MatrixSpec, RobotBase
-from isocull.robots.five_bar import annulus_gap
+from isocull.robots.five_bar import arm_angle_gradient as _arm
 from isocull.robots.five_bar_3dof import FiveBar3, direct_kinematics_3dof, inverse_kinematics_3dof
 
 __all__ = ["TwinPantograph", "pen_frame", "twin_pantograph_dk", "twin_pantograph_ik", "twin_pantograph_jacobian"]
@@ -110,26 +110,6 @@ def pen_frame(tip: float, sweep: float, roll: float) -> NDArray[np.float64]:
 
 # ---------------------------------------------------------------------------------------------
 # compiled kernels
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _arm(bx, a, c, px, py, sigma):
-    """(gap, φ, ∂φ/∂px, ∂φ/∂py) of one planar arm based at (bx, 0), proximal a, distal c, branch σ."""
-    dx = px - bx
-    dy = py
-    d2 = dx * dx + dy * dy
-    d = math.sqrt(d2)
-    gap = annulus_gap(a, c, d)
-    if gap > 0.0:
-        return gap, 0.0, 0.0, 0.0
-    num = a * a - c * c + d2
-    u = min(1.0, max(-1.0, num / (2.0 * a * d)))
-    phi = math.atan2(dy, dx) + sigma * math.acos(u)
-    root = 4.0 * a * a * d2 - num * num
-    if root < 0.0:
-        root = 0.0
-    k = -sigma * (d2 - a * a + c * c) / (d2 * math.sqrt(root)) if root > 0.0 else math.inf
-    return 0.0, phi, -dy / d2 + k * dx, dx / d2 + k * dy
 
 
 @njit(cache=True, error_model="numpy", inline="always")
