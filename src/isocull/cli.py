@@ -1,4 +1,4 @@
-"""Command line: ``isocull run | reproduce | bench | demo | robots``.
+"""Command line: ``isocull run | reproduce | bench | demo | robots | coarse-fine | device | haptics``.
 
 ``main(argv) -> int``; exit code 0 on success, 2 for bad input (with one clear message
 naming the field and value, never a traceback), 1 for a reproduction that does not match.
@@ -63,6 +63,9 @@ def _parser() -> argparse.ArgumentParser:
     cf.add_argument("--B-f", dest="B_f", type=float, default=0.1, help="fine-stage damping (N·s/m; not in Table 9.1)")
     cf.add_argument("--small", type=float, default=5.0, help="small hand force (N)")
     cf.add_argument("--large", type=float, default=120.0, help="large hand force (N)")
+    from isocull.cli_haptics import add_parsers
+
+    add_parsers(sub)
     return p
 
 
@@ -294,6 +297,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _demo(args, out)
         if args.cmd == "coarse-fine":
             return _coarse_fine(args, out)
+        if args.cmd in ("device", "haptics"):
+            from isocull.cli_haptics import dispatch
+
+            return dispatch(args)
         if args.cmd == "robots":
             from isocull.robots import get_robot, known_robots
 

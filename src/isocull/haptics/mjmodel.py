@@ -1,0 +1,475 @@
+"""A MuJoCo model of the Twin-Pantograph haptic pen (§8.2 hardware, §8.3 (8.1)–(8.2), Table 8.1).
+
+:func:`pen_mjcf` writes the MJCF of a :class:`~isocull.haptics.pen.PenDesign` in the frame and
+joint order of :mod:`isocull.haptics.pen`; :func:`build_model` compiles it. Per linkage p
+(1 bottom, 2 top) the tree is
+
+    world ─ waist<p> (hinge about i through (0, ∓l6, h)) ┬ prox_l<p> (hinge ⊥ plane at −l1) ─ dist_l<p>
+                                                          └ prox_r<p> (hinge ⊥ plane at +l1) ─ dist_r<p>
+
+with each waist body's x-y plane the linkage plane (linkage 2 turned by π about k, so its hinge
+qpos is q4 … q6 of pen.py directly) and every hinge's qpos equal to the pen.py angle it names
+(elbows: the distal link's angle relative to its proximal link). ``connect`` equalities close
+each five-bar (the two distal ends meet at the tip) and join the free pen body to both tips at
+its ends ∓l8 j6 (a ball joint: the universal joints and the passive roll of §8.2). The planar
+closures carry one redundant row each (the out-of-plane one), so the constrained null space is
+taken by SVD, never by inverting G M⁻¹ Gᵀ.
+
+Units: MuJoCo works in SI (m, kg, N·m); this module's API uses the project's cm, g, N·cm, and
+:func:`task_mass_matrix` reports (8.1)'s D in the printed units of (8.2) (g, g·cm, g·cm²).
+
+Motor data assumed (§8.2 names the motors, not the data; Maxon catalogue values, inputs here):
+shoulders Maxon RE 35 90 W (graphite brushes): stall ≈ 1.0 N·m, rotor 79 g·cm², 340 g;
+waists Maxon F 2260 80 W ferrite: "about twice the stall torque" ≈ 2.0 N·m and "about 20 times the
+rotor inertia" ≈ 1580 g·cm². Dry friction is set from Table 8.1's minimum forces through the home
+Jacobian: 0.022 N along x needs ≈ 0.10 N·cm per shoulder, 0.045 N along y ≈ 0.45 N·cm per waist.
+With these stall torques the home peak forces (an LP over the torque box through pen.py's
+Jacobians) are 22, 20, 17 N along x, y, z and 118, 154 N·cm about i, k; Table 8.1 lists 48, 21,
+40 N and 324, 396 N·cm, so its shoulder figures imply ≈ 2.2 N·m (an open reading; pass
+``torque_limits`` to change them).
+
+Solver: Newton, implicit-in-damping (``implicitfast``) integration, equality ``solref`` =
+(2·timestep, 1) (the stiffest MuJoCo allows) and ``solimp`` 0.9999: the loops then stay closed to
+≈ 2 v² dt² / R (v the speed, R ~ 20 cm the links' radius of curvature), under 1e-5 m below
+≈ 1 m/s at the default 0.5 ms step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from isocull.haptics.pen import HOME, PenDesign
+from isocull.robots.twin_pantograph import pen_frame
+
+__all__ = ["ACTIVE_JOINTS", "D_THESIS", "LinkMasses", "build_model", "constrained_inverse_inertia",
+           "constraint_jacobian", "fit_link_masses", "holding_torques", "loop_violation", "pen_frame_of_axis",
+           "pen_mjcf", "set_pose", "task_jacobian", "task_mass_matrix"]
+
+#: (8.2): the task-space mass matrix at home from Pro/MECHANICA, rows/cols (x, y, z, ω_i, ω_k), in
+#: g, g·cm, g·cm² (the printed numbers; ×1e-5 they are N/(cm/s²), N·cm/(rad/s²) of (8.1))
+D_THESIS = np.array([[190.0, 0.197, -0.179, 0.333, 1.52],
+                     [0.197, 226.0, -0.035, -346.0, -0.515],
+                     [-0.179, -0.035, 156.0, -0.642, -0.335],
+                     [0.333, -346.0, -0.642, 10300.0, 12.0],
+                     [1.52, -0.515, -0.335, 12.0, 12600.0]])
+
+#: the six active hinges in pen.py's order q1 … q6
+ACTIVE_JOINTS = ("waist1", "left1", "right1", "waist2", "left2", "right2")
+
+_CM, _G, _GCM2 = 0.01, 1e-3, 1e-7  # cm → m, g → kg, g·cm² → kg·m²
+_INCH = 2.54
+
+
+@dataclass(frozen=True)
+class LinkMasses:
+    """Masses (g), lengths (cm) and inertias (g·cm²) of the pen's parts (§8.2).
+
+    The arms are 0.82" carbon-fibre tube (``arm_radius`` its outer radius), the pen 0.28" tube;
+    ``proximal`` and ``distal`` are a link's tube with its magnesium clevises, ``elbow`` the elbow
+    bearing block carried at the proximal link's end, ``tip`` the tip bearing with the
+    linkage-side half of the universal joint (split over the two distal ends). The pen is a tube
+    of ``pen_length`` (it reaches past the two tips: grip, lead and eraser ends of §8.5.1) with
+    ``pen_end`` at each end and ``ujoint`` (pen-side universal joint and axial bearing) at each
+    tip. Each waist body carries the two shoulder motor stators (``motor``, a cylinder of
+    ``motor_radius`` × ``motor_length`` whose centre sits ``motor_offset`` off the linkage plane
+    on the side away from the pen), an aluminium frame (``frame``, of radius of gyration
+    ``frame_gyration`` about the waist axis) and the stainless counterbalance (``counterbalance``
+    in all, split behind the two motors at ``counterbalance_arm`` from the waist axis, §8.2).
+    ``shoulder_rotor`` and ``waist_rotor`` are the motors' rotor inertias (armature).
+
+    The defaults are fitted (:func:`fit_link_masses`: ``proximal``/``distal`` tied by length at one
+    tube density, 1.34 g/cm with clevises, ``tip``, ``frame`` and ``pen_end``; the rest are
+    catalogue or drawing estimates) so that :func:`task_mass_matrix` at home reproduces the diagonal
+    of (8.2) (184, 231, 162 g; 10760, 11830 g·cm²: −3, +2, +4, +4, −6 %). ``counterbalance`` (103 g
+    per waist) makes the unbalanced weight over the translational workspace (pen along j) start
+    at Table 8.1's 70 g (:func:`isocull.haptics.device.counterbalance_for`); §8.2's rule "as much as
+    possible without falling up" alone would allow ≈ 190 g in this model.
+    (8.2)'s rotational terms exceed l8² times the translational ones (I_i − l8² D_zz ≈ 2660 g·cm²,
+    I_k − l8² D_xx ≈ 3290 g·cm² for l8 = 7 cm), which only pen mass outside the tips supplies: hence
+    the long pen with end masses.
+    """
+
+    proximal: float = 22.8
+    distal: float = 30.9
+    elbow: float = 6.0
+    tip: float = 3.6
+    arm_radius: float = 0.41 * _INCH
+    pen_tube: float = 6.0
+    pen_length: float = 26.0
+    pen_end: float = 11.5
+    pen_radius: float = 0.14 * _INCH
+    ujoint: float = 4.0
+    motor: float = 340.0
+    motor_radius: float = 1.75
+    motor_length: float = 7.1
+    motor_offset: float = 4.5
+    frame: float = 300.0
+    frame_gyration: float = 3.0
+    counterbalance: float = 103.0
+    counterbalance_arm: float = 5.0
+    shoulder_rotor: float = 79.2
+    waist_rotor: float = 20 * 79.2
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"LinkMasses.{f.name} = {v!r} must be finite and ≥ 0")
+
+    def with_(self, **changes: float) -> "LinkMasses":
+        return replace(self, **changes)
+
+
+# ---------------------------------------------------------------------------------------------
+# inertia of composite bodies
+
+
+def _tube(m, a, b, r):
+    """A thin-walled tube of mass m from a to b (cm), radius r: (m, com, I about com) in g, cm, g·cm²."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    d = b - a
+    L = float(np.linalg.norm(d))
+    u = d / L if L > 0 else np.array([1.0, 0.0, 0.0])
+    ia, it = m * r * r, m * (r * r / 2 + L * L / 12)
+    return m, (a + b) / 2, it * np.eye(3) + (ia - it) * np.outer(u, u)
+
+
+def _cylinder(m, c, axis, r, L):
+    u = np.asarray(axis, float) / np.linalg.norm(axis)
+    ia, it = m * r * r / 2, m * (3 * r * r + L * L) / 12
+    return m, np.asarray(c, float), it * np.eye(3) + (ia - it) * np.outer(u, u)
+
+
+def _ball(m, c, r=0.6):
+    return m, np.asarray(c, float), 0.4 * m * r * r * np.eye(3)
+
+
+def _ring(m, k, axis):
+    """Mass m with radius of gyration k about ``axis`` through the origin (a frame, a rotor clamp)."""
+    u = np.asarray(axis, float) / np.linalg.norm(axis)
+    return m, np.zeros(3), m * k * k * (np.eye(3) - 0.5 * np.outer(u, u))
+
+
+def _inertial(parts, floor: float = 1e-3) -> str:
+    """Sum parts (g, cm, g·cm²) into an MJCF ``<inertial>`` in SI (parallel-axis theorem)."""
+    M = sum(p[0] for p in parts)
+    c = sum(p[0] * p[1] for p in parts) / M
+    inertia = np.zeros((3, 3))
+    for m, x, I in parts:
+        r = x - c
+        inertia += I + m * (r @ r * np.eye(3) - np.outer(r, r))
+    inertia += floor * np.eye(3)
+    I = inertia * _GCM2
+    return (f'<inertial pos="{_v(c * _CM)}" mass="{M * _G:.9g}" fullinertia="{I[0, 0]:.9g} {I[1, 1]:.9g} '
+            f'{I[2, 2]:.9g} {I[0, 1]:.9g} {I[0, 2]:.9g} {I[1, 2]:.9g}"/>')
+
+
+def _v(x, digits: int = 9) -> str:
+    return " ".join(f"{float(t):.{digits}g}" for t in x)
+
+
+# ---------------------------------------------------------------------------------------------
+# MJCF
+
+
+def pen_mjcf(design: PenDesign = PenDesign(), *, masses: LinkMasses | None = None,
+             damping: tuple[float, float] = (0.002, 0.005), friction: tuple[float, float] = (0.10, 0.45),
+             torque_limits: tuple[float, float] = (100.0, 200.0), timestep: float = 5e-4,
+             passive_damping: float = 1e-4, elbow_stops_deg: tuple[float, float] | None = (10.0, 170.0)) -> str:
+    """The MJCF of a pen design (§8.2).
+
+    Args:
+        design: the geometry (cm); linkage planes, tips and joint angles as in :mod:`isocull.haptics.pen`.
+        masses: the parts' masses and inertias (default :class:`LinkMasses`).
+        damping: viscous damping of the (shoulder, waist) motors, N·cm·s/rad (bearings and brushes;
+            the current amplifier adds no back-EMF damping).
+        friction: dry friction (``frictionloss``) of the (shoulder, waist) joints, N·cm, from Table
+            8.1's minimum forces (module docstring).
+        torque_limits: (shoulder, waist) peak torques, N·cm: the actuators' ``ctrlrange``.
+        timestep: the integration step, s.
+        passive_damping: damping of the elbows and of the pen's free joint (it makes the passive roll
+            well posed), N·cm·s/rad.
+        elbow_stops_deg: mechanical stops (min, max) on each elbow's bend, degrees (the workspace
+            needs 82°–152° for the default design), keeping each arm on its branch and off the
+            straight-arm singularity when the unpowered device collapses; None: no stops.
+
+    Returns:
+        The MJCF text (SI units), with a ``home`` keyframe at (8.2)'s home pose where it is reachable.
+    """
+    mm = masses or LinkMasses()
+    l1, l2, l3, l6, l8 = design.l1, design.l2, design.l3, design.l6, design.l8
+    h = design.l4_sign * design.l4
+    ds, dw = damping[0] * _CM, damping[1] * _CM
+    fs, fw = friction[0] * _CM, friction[1] * _CM
+    ts, tw = torque_limits[0] * _CM, torque_limits[1] * _CM
+    pdamp = passive_damping * _CM
+    arm_r, pen_r = mm.arm_radius, mm.pen_radius
+    geo = 'contype="0" conaffinity="0"'
+
+    waist_parts = [_ring(mm.frame, mm.frame_gyration, (1, 0, 0))]
+    for sx in (-l1, l1):
+        waist_parts.append(_cylinder(mm.motor, (sx, 0, mm.motor_offset), (0, 0, 1), mm.motor_radius, mm.motor_length))
+        if mm.counterbalance > 0:
+            waist_parts.append(_ball(mm.counterbalance / 2, (sx, -mm.counterbalance_arm, mm.motor_offset), 1.0))
+    prox_parts = [_tube(mm.proximal, (0, 0, 0), (l2, 0, 0), arm_r), _ball(mm.elbow, (l2, 0, 0))]
+    dist_parts = [_tube(mm.distal, (0, 0, 0), (l3, 0, 0), arm_r), _ball(mm.tip / 2, (l3, 0, 0))]
+    half = mm.pen_length / 2
+    pen_parts = [_tube(mm.pen_tube, (0, -half, 0), (0, half, 0), pen_r),
+                 _ball(mm.pen_end, (0, -half, 0)), _ball(mm.pen_end, (0, half, 0)),
+                 _ball(mm.ujoint, (0, -l8, 0)), _ball(mm.ujoint, (0, l8, 0))]
+    waist_in, prox_in, dist_in, pen_in = (_inertial(p) for p in (waist_parts, prox_parts, dist_parts, pen_parts))
+    z0, z1 = (mm.motor_offset - mm.motor_length / 2) * _CM, (mm.motor_offset + mm.motor_length / 2) * _CM
+    motors = "".join(
+        f'\n      <geom type="cylinder" fromto="{sx * _CM:.9g} 0 {z0:.9g} {sx * _CM:.9g} 0 {z1:.9g}" '
+        f'size="{mm.motor_radius * _CM:.9g}" {geo} rgba=".6 .6 .8 1"/>'
+        f'\n      <geom type="sphere" pos="{_v((sx * _CM, -mm.counterbalance_arm * _CM, mm.motor_offset * _CM))}" '
+        f'size="0.01" {geo} rgba=".8 .8 .8 1"/>' for sx in (-l1, l1))
+
+    stops = {"l": "", "r": ""}
+    if elbow_stops_deg is not None:  # the distal link turns by −σ from its proximal one (σ the branch)
+        lo, hi = (math.radians(v) for v in elbow_stops_deg)
+        for side, sigma in (("l", design.left), ("r", design.right)):
+            rng = (-hi, -lo) if sigma > 0 else (lo, hi)
+            stops[side] = f' limited="true" range="{rng[0]:.9g} {rng[1]:.9g}" solreflimit="{2 * timestep:.9g} 1"'
+
+    def linkage(p: int, y: float, quat: str) -> str:
+        arms = []
+        for side, sx in (("l", -l1), ("r", l1)):
+            arms.append(f"""
+      <body name="prox_{side}{p}" pos="{_v((sx * _CM, 0, 0))}">
+        <joint name="{'left' if side == 'l' else 'right'}{p}" type="hinge" axis="0 0 1" damping="{ds:.9g}"
+               frictionloss="{fs:.9g}" armature="{mm.shoulder_rotor * _GCM2:.9g}"/>
+        {prox_in}
+        <geom type="capsule" fromto="0 0 0 {l2 * _CM:.9g} 0 0" size="{arm_r * _CM:.9g}" {geo} rgba=".2 .2 .2 1"/>
+        <body name="dist_{side}{p}" pos="{l2 * _CM:.9g} 0 0">
+          <joint name="elbow_{side}{p}" type="hinge" axis="0 0 1" damping="{pdamp:.9g}"{stops[side]}/>
+          {dist_in}
+          <geom type="capsule" fromto="0 0 0 {l3 * _CM:.9g} 0 0" size="{arm_r * _CM:.9g}" {geo} rgba=".3 .3 .3 1"/>
+          <site name="tip_{side}{p}" pos="{l3 * _CM:.9g} 0 0" size="0.004"/>
+        </body>
+      </body>""")
+        return f"""
+    <body name="waist{p}" pos="{_v((0, y * _CM, h * _CM))}" quat="{quat}">
+      <joint name="waist{p}" type="hinge" axis="1 0 0" damping="{dw:.9g}" frictionloss="{fw:.9g}"
+             armature="{mm.waist_rotor * _GCM2:.9g}"/>
+      {waist_in}
+      <geom type="cylinder" fromto="{-l1 * _CM:.9g} 0 0 {l1 * _CM:.9g} 0 0" size="0.012" {geo} rgba=".7 .7 .7 1"/>
+{motors}{''.join(arms)}
+    </body>"""
+
+    sol = f'solref="{2 * timestep:.9g} 1" solimp="0.9999 0.9999 0.001 0.5 2"'
+    eqs = "\n".join([f'    <connect name="loop{p}" site1="tip_l{p}" site2="tip_r{p}" {sol}/>' for p in (1, 2)]
+                    + [f'    <connect name="ujoint{p}" site1="pen_end{p}" site2="tip_l{p}" {sol}/>' for p in (1, 2)])
+    limit = {j: tw if j.startswith("waist") else ts for j in ACTIVE_JOINTS}
+    acts = "\n".join(f'    <motor name="{j}" joint="{j}" gear="1" ctrllimited="true" '
+                     f'ctrlrange="{-limit[j]:.9g} {limit[j]:.9g}"/>' for j in ACTIVE_JOINTS)
+    try:
+        key = f'\n  <keyframe>\n    <key name="home" qpos="{_v(_home_qpos(design), 17)}"/>\n  </keyframe>'
+    except ValueError:  # a design that cannot reach (8.2)'s home pose gets no keyframe
+        key = ""
+    return f"""<mujoco model="twin_pantograph_pen">
+  <compiler angle="radian" inertiafromgeom="false"/>
+  <option timestep="{timestep:.9g}" gravity="0 -9.81 0" integrator="implicitfast" solver="Newton"
+          iterations="100" tolerance="1e-12" ls_iterations="50" jacobian="dense">
+    <flag contact="disable" energy="enable" island="disable"/>
+  </option>
+  <worldbody>{linkage(1, -l6, "1 0 0 0")}{linkage(2, l6, "0 0 0 1")}
+    <body name="pen" pos="{_v(np.asarray(HOME) * _CM)}">
+      <joint name="pen" type="free" damping="{pdamp:.9g}" armature="1e-7"/>
+      {pen_in}
+      <geom type="capsule" fromto="0 {-half * _CM:.9g} 0 0 {half * _CM:.9g} 0" size="{pen_r * _CM:.9g}" {geo}
+            rgba=".1 .1 .1 1"/>
+      <site name="pen_centre" pos="0 0 0" size="0.003"/>
+      <site name="pen_end1" pos="0 {-l8 * _CM:.9g} 0" size="0.003"/>
+      <site name="pen_end2" pos="0 {l8 * _CM:.9g} 0" size="0.003"/>
+    </body>
+  </worldbody>
+  <equality>
+{eqs}
+  </equality>
+  <actuator>
+{acts}
+  </actuator>{key}
+</mujoco>
+"""
+
+
+def build_model(design: PenDesign = PenDesign(), **kwargs) -> mujoco.MjModel:
+    """Compile :func:`pen_mjcf` (same arguments) into a ``mujoco.MjModel``."""
+    return mujoco.MjModel.from_xml_string(pen_mjcf(design, **kwargs))
+
+
+# ---------------------------------------------------------------------------------------------
+# poses
+
+
+def pen_frame_of_axis(axis: ArrayLike) -> NDArray[np.float64]:
+    """C6 (columns i6, j6, k6) of a pen axis j6 with zero roll, in the convention of
+    :func:`isocull.robots.twin_pantograph.pen_frame` (tip = ∠(j6, j), sweep about j)."""
+    a = np.asarray(axis, dtype=np.float64)
+    a = a / np.linalg.norm(a)
+    tip = math.acos(max(-1.0, min(1.0, a[1])))
+    sweep = math.atan2(-a[2], a[0]) if tip > 1e-12 else 0.0
+    return pen_frame(tip, sweep, 0.0)
+
+
+def _planar_passive(design: PenDesign, q: NDArray, px: float, py: float, which: int) -> tuple[float, float]:
+    """Elbow angles (distal relative to proximal) of linkage ``which`` with planar tip (px, py)."""
+    l1, l2 = design.l1, design.l2
+    ql, qr = q[3 * which + 1], q[3 * which + 2]
+    el = (-l1 + l2 * math.cos(ql), l2 * math.sin(ql))
+    er = (l1 + l2 * math.cos(qr), l2 * math.sin(qr))
+    return math.atan2(py - el[1], px - el[0]) - ql, math.atan2(py - er[1], px - er[0]) - qr
+
+
+def _pose_qpos(design: PenDesign, centre: ArrayLike, axis: ArrayLike) -> tuple[NDArray, NDArray]:
+    """(q (6,), qpos (17,)) of a closed configuration at a pen pose (IK (A.105)–(A.108) + elbows)."""
+    q = design.joints(centre, axis)
+    t1, t2 = design.tips(centre, axis)
+    h = design.l4_sign * design.l4
+    e1 = _planar_passive(design, q, t1[0], math.hypot(t1[1] + design.l6, t1[2] - h), 0)
+    e2 = _planar_passive(design, q, -t2[0], math.hypot(t2[1] - design.l6, t2[2] - h), 1)
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, pen_frame_of_axis(axis).ravel())
+    c = np.asarray(centre, float) * _CM
+    # qpos order follows the tree: waist1, left1, elbow_l1, right1, elbow_r1, waist2, …, pen
+    qpos = np.array([q[0], q[1], e1[0], q[2], e1[1], q[3], q[4], e2[0], q[5], e2[1], *c, *quat])
+    return q, qpos
+
+
+def _home_qpos(design: PenDesign) -> NDArray:
+    return _pose_qpos(design, HOME, (0.0, 1.0, 0.0))[1]
+
+
+def set_pose(model: mujoco.MjModel, data: mujoco.MjData, design: PenDesign, centre: ArrayLike,
+             axis: ArrayLike = (0.0, 1.0, 0.0)) -> NDArray[np.float64]:
+    """Put ``data`` at rest in the closed configuration of a pen pose (centre cm, axis) and run
+    ``mj_forward``; returns q1 … q6 (rad). ValueError if the pose is out of reach."""
+    q, qpos = _pose_qpos(design, centre, axis)
+    data.qpos[:] = qpos
+    data.qvel[:] = 0.0
+    data.qacc_warmstart[:] = 0.0
+    data.act[:] = 0.0
+    mujoco.mj_forward(model, data)
+    return q
+
+
+# ---------------------------------------------------------------------------------------------
+# constrained dynamics
+
+
+def _equality_rows(model: mujoco.MjModel, data: mujoco.MjData) -> NDArray[np.intp]:
+    return np.flatnonzero(data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+
+
+def constraint_jacobian(model: mujoco.MjModel, data: mujoco.MjData) -> NDArray[np.float64]:
+    """G: the equality rows of MuJoCo's ``efc_J`` (after ``mj_forward``), dense (n_eq_rows, nv)."""
+    n, nv = data.nefc, model.nv
+    if n == 0:
+        return np.zeros((0, nv))
+    if mujoco.mj_isSparse(model):
+        J = np.zeros((n, nv))
+        mujoco.mju_sparse2dense(J, data.efc_J, data.efc_J_rownnz[:n], data.efc_J_rowadr[:n], data.efc_J_colind)
+    else:
+        J = data.efc_J[: n * nv].reshape(n, nv)
+    return np.array(J[_equality_rows(model, data)])
+
+
+def loop_violation(model: mujoco.MjModel, data: mujoco.MjData) -> float:
+    """The largest equality-constraint violation |efc_pos| in m (both five-bar loops and both U-joints)."""
+    rows = _equality_rows(model, data)
+    return float(np.max(np.abs(data.efc_pos[rows]))) if rows.size else 0.0
+
+
+def _null_space(G: NDArray, nv: int) -> NDArray:
+    if G.shape[0] == 0:
+        return np.eye(nv)
+    _, s, vt = np.linalg.svd(G)
+    rank = int(np.sum(s > s[0] * 1e-9))
+    return vt[rank:].T
+
+
+def constrained_inverse_inertia(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[NDArray, NDArray]:
+    """(M_c⁻¹, N): the constrained inverse inertia N (Nᵀ M N)⁻¹ Nᵀ
+    (= M⁻¹ − M⁻¹Gᵀ(G M⁻¹ Gᵀ)⁺G M⁻¹) and the null space N of G (columns: the mechanism's free
+    motions), from ``mj_fullM`` (armature included) and :func:`constraint_jacobian`."""
+    M = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, M)
+    N = _null_space(constraint_jacobian(model, data), model.nv)
+    return N @ np.linalg.solve(N.T @ M @ N, N.T), N
+
+
+def task_jacobian(model: mujoco.MjModel, data: mujoco.MjData) -> NDArray[np.float64]:
+    """J (5, nv): the pen centre's (v_x, v_y, v_z) in the base frame (m/s) and ω about the pen's
+    i6, k6 (rad/s), the task rows of (8.1); i6, k6 follow the axis with zero roll (:func:`pen_frame_of_axis`)."""
+    sid = model.site("pen_centre").id
+    jp, jr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    mujoco.mj_jacSite(model, data, jp, jr, sid)
+    e1, e2 = data.site("pen_end1").xpos, data.site("pen_end2").xpos
+    C = pen_frame_of_axis(e2 - e1)
+    return np.vstack([jp, C[:, 0] @ jr, C[:, 2] @ jr])
+
+
+def task_mass_matrix(model: mujoco.MjModel, data: mujoco.MjData,
+                     design: PenDesign | None = None) -> NDArray[np.float64]:
+    """D of (8.1) at the current configuration, in the printed units of (8.2) (g, g·cm, g·cm²).
+
+    Λ = (J M_c⁻¹ Jᵀ)⁻¹ with M_c⁻¹ from :func:`constrained_inverse_inertia` (MuJoCo's joint-space
+    inertia, armature included, restricted to the closed loops) and J the task rows of
+    :func:`task_jacobian`; the passive roll is free (not a task row) and the motors are backdriven.
+    ``design`` is accepted for symmetry with the rest of the API (the pose is read from ``data``).
+    """
+    Minv, _ = constrained_inverse_inertia(model, data)
+    J = task_jacobian(model, data)
+    lam = np.linalg.inv(J @ Minv @ J.T)  # kg, kg·m, kg·m²
+    # v rows: kg → g (×1e3); ω rows in N·m/(rad/s²) = kg·m²: ×1e7 g·cm²; cross kg·m: ×1e5 g·cm
+    scale = np.array([np.sqrt(1e3)] * 3 + [np.sqrt(1e7)] * 2)
+    return lam * np.outer(scale, scale)
+
+
+def holding_torques(model: mujoco.MjModel, data: mujoco.MjData) -> NDArray[np.float64]:
+    """The six actuator torques (N·cm, pen.py order) that hold the mechanism at rest at its current
+    configuration against gravity, with the least Euclidean norm (the six motors are redundant
+    for the pen's five freedoms, §7.3).
+
+    Static equilibrium on the constrained motions N: Nᵀ(B τ − qfrc_bias) = 0 at zero velocity.
+    """
+    _, N = constrained_inverse_inertia(model, data)
+    B = np.zeros((model.nv, 6))
+    for k, name in enumerate(ACTIVE_JOINTS):
+        B[model.jnt_dofadr[model.joint(name).id], k] = 1.0
+    bias = np.array(data.qfrc_bias)  # gravity at rest
+    tau, *_ = np.linalg.lstsq(N.T @ B, N.T @ bias, rcond=1e-10)
+    return tau / _CM
+
+
+def fit_link_masses(design: PenDesign = PenDesign(), start: LinkMasses | None = None,
+                    target: ArrayLike | None = None) -> tuple[LinkMasses, NDArray[np.float64]]:
+    """Fit ``proximal``/``distal`` (one tube density), ``tip``, ``frame`` and ``pen_end`` so that the
+    home diagonal of :func:`task_mass_matrix` meets ``target`` (default (8.2)'s) in relative least
+    squares; returns (masses, diagonal). The other parts keep ``start``'s values."""
+    from scipy.optimize import least_squares
+
+    m0 = start or LinkMasses()
+    tgt = np.diag(D_THESIS) if target is None else np.asarray(target, float)
+    dens = (m0.proximal + m0.distal) / (design.l2 + design.l3)
+
+    def masses(x):
+        return m0.with_(proximal=float(x[0] * design.l2), distal=float(x[0] * design.l3), tip=float(x[1]),
+                        frame=float(x[2]), pen_end=float(x[3]))
+
+    def diag(mm):
+        model = build_model(design, masses=mm)
+        data = mujoco.MjData(model)
+        set_pose(model, data, design, HOME)
+        return np.diag(task_mass_matrix(model, data, design))
+
+    res = least_squares(lambda x: diag(masses(x)) / tgt - 1.0, [dens, m0.tip, m0.frame, m0.pen_end],
+                        bounds=([0.2, 0.0, 0.0, 0.0], [3.0, 200.0, 2000.0, 100.0]), x_scale=[0.1, 5, 50, 5])
+    mm = masses(res.x)
+    return mm, diag(mm)
