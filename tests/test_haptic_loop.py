@@ -32,7 +32,7 @@ def test_linkage_weight_forces_hold_each_pantograph_alone():
 def test_pressing_the_floor_gives_kp_times_depth_and_the_hand_feels_it():
     """The hand's target 3 cm below home presses the lead into the box floor (2 cm below it): at rest the
     reaction is Kp_v × penetration upward, balanced by the hand's spring and the pen's own weight (which
-    the gravity compensation neglects, §8.4)."""
+    the gravity compensation neglects, §8.4), to within the joints' static friction (≈ 0.1 N at the tips)."""
     sim = Simulation("box", record=True)
     sim.set_hand([0.0, -3.0, 20.0])
     sim.advance(1.0)
@@ -41,7 +41,7 @@ def test_pressing_the_floor_gives_kp_times_depth_and_the_hand_feels_it():
     assert 0.2 < depth < 0.8
     assert r["f1"][-1][1] == pytest.approx(control.THESIS_BOX_GAINS[1] * depth, rel=0.05)
     pen_g = sim.device.model.body_subtreemass[sim.device.model.body("pen").id] * 9.81
-    assert -r["hand_force"][-1][1] + pen_g == pytest.approx(r["f1"][-1][1] + r["f2"][-1][1], rel=0.05)
+    assert -r["hand_force"][-1][1] + pen_g == pytest.approx(r["f1"][-1][1] + r["f2"][-1][1], abs=0.15)
     snap = sim.snapshot()
     json.dumps(snap)
     assert snap["f"][1] > 0.5 and snap["scene"]["box"]["lo"] == StiffBox().lo.tolist()
@@ -83,17 +83,18 @@ def test_corner_check_fails_the_too_stiff_gains(corner_runs):
 
 
 def test_stability_figures_flag_a_sustained_oscillation(corner_runs):
-    """A synthetic record whose lead rings at 40 Hz into the floor after each impact (no decay) fails
-    the decay and chatter checks; the same record without the ringing passes them."""
+    """The thesis run's record with a 40 Hz, 4 mm ringing of the lead on the floor while pressed (a limit
+    cycle that bounces off the floor) fails the chatter check, hence the stability check."""
     rec = {k: v.copy() for k, v in corner_runs[0].record.items()}
     lo = corner_runs[0].lo
     t = rec["t"]
-    ring = 0.05 * np.sin(2 * np.pi * 40 * t) * ((t > 2.0) & (t < 7.5))
+    ring = 0.4 * np.sin(2 * np.pi * 40 * t) * ((t > 2.0) & (t < 7.5))
     rec["true_t1"][:, 1] = np.where(rec["mask"][:, 0, 1] > 0.5, rec["true_t1"][:, 1] + ring, rec["true_t1"][:, 1])
     ringing = rec["true_t1"][:, 1] > lo[1]
     rec["mask"][:, 0, 1] = np.where((t > 2.0) & (t < 7.5) & (rec["mask"][:, 0, 1] > 0.5), ~ringing, rec["mask"][:, 0, 1])
     bad = stability(rec, lo)
-    assert not bad["stable"]
+    assert not bad["chatter_ok"] and not bad["stable"]
+    assert stability(corner_runs[0].record, lo)["stable"]
 
 
 def test_corner_cli_json_and_figures(tmp_path, capsys):

@@ -170,6 +170,42 @@ def bench_startup(study: str = "table-4.1-row1", repeats: int = 2) -> dict[str, 
             "second_process_s": min(times[1:])}
 
 
+def bench_haptics(seconds: float = 3.0, n_steps: int = 20000) -> dict[str, Any]:
+    """The haptic pen's loop (issue 11): one controller ``step`` (µs; target ≤ 20 µs) and the
+    simulated pen's speed, simulated seconds per wall second (target ≥ 10× real time, one core).
+
+    Rows: ``control_step`` (:func:`isocull.haptics.control.bench_step`: one compiled PD+B cycle
+    against the stiff box, called from Python, and the same cycle inside one compiled loop);
+    ``device`` (MuJoCo pen, joint PD policy, no hand); ``closed_loop`` (device + controller + §8.6
+    box + a hand dragging the pen: :class:`isocull.haptics.session.Simulation`); ``pencil`` (the
+    same with §8.5.1's pencil environment, a Python object). Real-time factors with CPU time
+    beside wall time (CPU: the figure without other processes' competition for the core).
+    """
+    import time
+
+    import numpy as np
+
+    from isocull.haptics.control import bench_step
+    from isocull.haptics.device import realtime_factor
+    from isocull.haptics.session import Simulation
+
+    step = bench_step(n_steps)
+    out: dict[str, Any] = {"control_step": {"us_per_step": step["us_per_step"],
+                                            "us_per_step_in_compiled_loop": step["us_per_step_compiled"],
+                                            "target_us": 20.0}}
+    out["device"] = {"realtime_wall": realtime_factor(seconds=seconds), "realtime_cpu": realtime_factor(seconds=seconds,
+                                                                                                        clock="cpu")}
+    for name, env in (("closed_loop", "box"), ("pencil", "pencil")):
+        sim = Simulation(env)
+        sim.set_hand(np.array([2.0, -2.5, 20.0]))
+        sim.advance(0.1)  # compile and settle
+        w0, c0 = time.perf_counter(), time.process_time()
+        sim.advance(seconds)
+        out[name] = {"realtime_wall": seconds / (time.perf_counter() - w0),
+                     "realtime_cpu": seconds / (time.process_time() - c0), "target": 10.0}
+    return out
+
+
 def run_bench(quick: bool = False) -> dict[str, Any]:
     """Everything ``isocull bench --json`` prints."""
     threads = numba.get_num_threads()
@@ -179,4 +215,5 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         "studies": bench_studies(("table-4.1-row1", "fig-5.2") if quick else STUDIES),
         "engine": bench_engine(repeats=1 if quick else 3, designs=20_000 if quick else None),
         "startup": bench_startup(repeats=1 if quick else 2),
+        "haptics": bench_haptics(seconds=0.5 if quick else 3.0, n_steps=2000 if quick else 20000),
     }

@@ -34,6 +34,7 @@ __all__ = ["Device", "Hand", "PenState", "SimulatedPen", "Trace", "counterbalanc
            "realtime_factor", "run", "unbalanced_weight", "workspace_poses"]
 
 _CM = 0.01
+_NO_AXIS = np.zeros(3)
 _J = (0.0, 1.0, 0.0)
 
 
@@ -51,28 +52,41 @@ def _quat_mat(q) -> tuple[float, ...]:
 
 
 @njit(cache=True, error_model="numpy")
-def _hand_wrench(qpos, qvel, pq, pv, k, b, kr, br, c0, a0, vt, wt, out):
+def _hand_wrench(qpos, qvel, pq, pv, k, b, kr, br, c0, a0, c1, a1, dt, out):
     """The hand's wrench on the pen (f N, τ N·cm → ``out`` (6,)) from MuJoCo's state (SI): see :meth:`Hand.wrench`.
 
-    c0, a0: the path's centre (cm) and unit axis; vt, wt: its velocity (cm/s) and angular velocity
-    (rad/s). Returns the pen axis' deviation |j6 × a0|.
+    c0, a0: the path's centre (cm) and axis now (a0 need not be unit; zero: no axis), c1, a1 the
+    previous call's, dt the time between them (≤ 0: the path is taken as at rest). Returns 0.
     """
+    na = math.sqrt(a0[0] * a0[0] + a0[1] * a0[1] + a0[2] * a0[2])
+    nb = math.sqrt(a1[0] * a1[0] + a1[1] * a1[1] + a1[2] * a1[2])
+    rate = 1.0 / dt if dt > 0.0 else 0.0
     w, x, y, z = qpos[pq + 3], qpos[pq + 4], qpos[pq + 5], qpos[pq + 6]
     ax, ay, az = 2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)  # column j of R
+    for i in range(3):
+        out[i] = k * (c0[i] - qpos[pq + i] * 100.0) + b * ((c0[i] - c1[i]) * rate - qvel[pv + i] * 100.0)
+    out[3] = out[4] = out[5] = 0.0
+    if na == 0.0 or (kr == 0.0 and br == 0.0):
+        return 0.0
+    u0, u1, u2 = a0[0] / na, a0[1] / na, a0[2] / na
+    if nb > 0.0:
+        d0, d1, d2 = (u0 - a1[0] / nb) * rate, (u1 - a1[1] / nb) * rate, (u2 - a1[2] / nb) * rate
+    else:
+        d0 = d1 = d2 = 0.0
+    wt0, wt1, wt2 = u1 * d2 - u2 * d1, u2 * d0 - u0 * d2, u0 * d1 - u1 * d0  # the path's ω = a × ȧ
     r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
     r10, r11, r12 = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
     r20, r21, r22 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
     o0, o1, o2 = qvel[pv + 3], qvel[pv + 4], qvel[pv + 5]  # body-frame angular velocity
-    om = (r00 * o0 + r01 * o1 + r02 * o2, r10 * o0 + r11 * o1 + r12 * o2, r20 * o0 + r21 * o1 + r22 * o2)
-    for i in range(3):
-        out[i] = k * (c0[i] - qpos[pq + i] * 100.0) + b * (vt[i] - qvel[pv + i] * 100.0)
-    sx, sy, sz = ay * a0[2] - az * a0[1], az * a0[0] - ax * a0[2], ax * a0[1] - ay * a0[0]  # j6 × a0
-    wr0, wr1, wr2 = wt[0] - om[0], wt[1] - om[1], wt[2] - om[2]
+    wr0 = wt0 - (r00 * o0 + r01 * o1 + r02 * o2)
+    wr1 = wt1 - (r10 * o0 + r11 * o1 + r12 * o2)
+    wr2 = wt2 - (r20 * o0 + r21 * o1 + r22 * o2)
+    sx, sy, sz = ay * u2 - az * u1, az * u0 - ax * u2, ax * u1 - ay * u0  # j6 × a0
     along = wr0 * ax + wr1 * ay + wr2 * az
     out[3] = kr * sx + br * (wr0 - along * ax)
     out[4] = kr * sy + br * (wr1 - along * ay)
     out[5] = kr * sz + br * (wr2 - along * az)
-    return math.sqrt(sx * sx + sy * sy + sz * sz)
+    return 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -152,6 +166,7 @@ class Hand:
         self.torque: tuple[float, ...] = (0.0, 0.0, 0.0)
         self.power = 0.0
         self._prev: tuple[float, list, list | None] | None = None
+        self._fast: tuple[float, NDArray, NDArray] | None = None
         self.log: dict[str, list] = {"t": [], "force": [], "torque": [], "power": []}
 
     def _path(self, t: float) -> tuple[list[float], list[float] | None]:
@@ -191,6 +206,20 @@ class Hand:
             tau = tuple(self.rot_stiffness * spring[i] + self.rot_damping * (wr[i] - along * a[i]) for i in range(3))
         self.force, self.torque = f, tau
         return f, tau
+
+    def _now(self, t: float) -> tuple[NDArray, NDArray, NDArray, NDArray, float]:
+        """(c0, a0, c1, a1, dt) for :func:`_hand_wrench`: the path now (a0 zero without an axis),
+        at the previous call, and the time between (0 at the first call)."""
+        p = self.target(t)
+        if isinstance(p, tuple) and len(p) == 2 and np.ndim(p[0]) == 1:
+            c0, a0 = np.asarray(p[0], dtype=np.float64), np.asarray(p[1], dtype=np.float64)
+        else:
+            c0, a0 = np.asarray(p, dtype=np.float64), _NO_AXIS
+        prev = self._fast
+        self._fast = (t, c0, a0)
+        if prev is None:
+            return c0, a0, c0, a0, 0.0
+        return c0, a0, prev[1], prev[2], t - prev[0]
 
     def _targets(self, t: float) -> tuple[NDArray, NDArray, NDArray, NDArray, bool]:
         """(c0, a0, ċ0, ω0, has_axis) of the path at t as arrays for :func:`_hand_wrench` (rates by
@@ -248,7 +277,7 @@ class SimulatedPen:
         model, data: the MuJoCo model and state.
     """
 
-    def __init__(self, design: PenDesign = PenDesign(), *, period: float = 1e-3, substeps: int = 2,
+    def __init__(self, design: PenDesign = PenDesign(), *, period: float = 1e-3, substeps: int = 1,
                  encoder_counts: int = 4000, hand: Hand | None = None, masses: mj.LinkMasses | None = None,
                  **mjcf: Any):
         if period <= 0 or substeps < 1:
@@ -315,10 +344,9 @@ class SimulatedPen:
             return
         dt, xfrc, qpos, qvel = self._views
         pq, pv = self._pq, self._pv
-        c0, a0, vt, wt, has_axis = hand._targets(d.time)
-        kr, br = (hand.rot_stiffness, hand.rot_damping) if has_axis else (0.0, 0.0)
         ft = self._ft
-        _hand_wrench(qpos, qvel, pq, pv, hand.stiffness, hand.damping, kr, br, c0, a0, vt, wt, ft)
+        _hand_wrench(qpos, qvel, pq, pv, hand.stiffness, hand.damping, hand.rot_stiffness, hand.rot_damping,
+                     *hand._now(d.time), ft)
         hand.force, hand.torque = ft[:3].copy(), ft[3:].copy()
         xfrc[:] = ft
         xfrc[3:] *= _CM
