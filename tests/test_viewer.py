@@ -379,3 +379,33 @@ def test_browser_live_viewer_pen_into_the_floor(browser, server, tmp_path):
         assert pg.errors == []
     finally:
         pg.page.close()
+
+
+def test_browser_live_viewer_on_the_simulated_pen(browser, tmp_path):
+    """The real loop behind the page (MuJoCo pen, 1 kHz controller, §8.5.1 pencil): the hand pressed
+    1 cm below the floor through the page's API gives a reaction force of about Kp_v × depth on the
+    page's force readout, marks appear, and the page logs no errors. Screenshot saved (and, with
+    ISOCULL_SCREENSHOT set, docs/figures/viewer-pencil-live.png)."""
+    from isocull.haptics.session import Simulation
+
+    srv = ViewerServer(Simulation("pencil"), 0).start()
+    pg = _Page(browser)
+    try:
+        page = pg.page
+        page.goto(srv.url)
+        page.wait_for_function("window.isocull && window.isocull.ready", timeout=30_000)
+        for k in range(12):  # lower the pen onto the floor and write a short stroke
+            page.evaluate(f"window.isocull.setHand([{0.2 * k}, {-1.0 - 0.2 * k}, 20.0], [0, 1, 0], true)")
+            page.wait_for_timeout(80)
+        page.wait_for_function("parseFloat(document.getElementById('force').textContent) > 0.5", timeout=15_000)
+        page.wait_for_timeout(500)
+        snap = page.evaluate("window.isocull.lastSnapshot")
+        assert snap["t1"][1] < -9.0 and pg.force() > 0.5
+        assert page.evaluate("window.isocull.lastSnapshot.scene.marks.length") > 0
+        shot = _screenshot(page, tmp_path, "viewer-pencil-live.png")
+        if os.environ.get("ISOCULL_SCREENSHOT"):
+            shutil.copyfile(shot, FIGURE.with_name("viewer-pencil-live.png"))
+        assert pg.errors == []
+    finally:
+        pg.page.close()
+        srv.close()

@@ -51,7 +51,7 @@ def _fig_8_10(run, phases, path: Path) -> None:
     f = run.figures
     fig.suptitle(f"Fig 8.10 (simulated): actuator torques q1–q3 (∝ current) and lead penetration depths — "
                  f"{run.label} gains {run.gains}\n{'STABLE' if run.stable else 'UNSTABLE'}: decay median "
-                 f"{f['decay_ratio_median']:.2f}, contact losses {f['contact_losses_per_s_pressing']:.1f}/s, "
+                 f"{f['decay_ratio_median']:.2f}, bounces {f['bounces_per_s_pressing']:.1f}/s, "
                  f"energy into hand {f['energy_into_hand_Ncm']:.1f} N·cm", fontsize=8.5)
     fig.tight_layout()
     fig.savefig(path)

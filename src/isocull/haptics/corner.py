@@ -18,7 +18,8 @@ judged by numbers:
 * **decay**: after every impact (a contact onset), the oscillation of the penetration depth
   (its part above 15 Hz, what a hand would feel as chatter) in the window 60–120 ms after the
   impact over that in the first 60 ms; the median over impacts must be below ``DECAY_MAX``;
-* **chatter**: contact losses per second while the hand presses steadily (phases t2–t4);
+* **chatter**: bounces per second while the hand presses (phases t2–t4): a contact lost and regained
+  on the same wall within 50 ms (a deliberate release by the hand does not come back that fast);
 * **passivity**: the net energy the device puts into the hand over the whole run,
   E = −∫ f_hand→pen · v dt, must not exceed ``ENERGY_TOL`` of the energy exchanged ∫|P| dt.
 
@@ -49,8 +50,9 @@ TOO_STIFF = (30.0, 21.0, 0.05, 0.02, 6.0, 3.0)
 DECAY_MAX = 0.5
 #: the net energy into the hand allowed, as a fraction of the energy exchanged ∫|P| dt
 ENERGY_TOL = 0.02
-#: contact losses per second allowed while the hand presses steadily (t2–t4)
-CHATTER_MAX = 2.0
+#: bounces per second allowed while the hand presses (t2–t4): a contact lost and regained within BOUNCE_S
+CHATTER_MAX = 1.0
+BOUNCE_S = 0.05
 
 #: (name, start s, end s) of Fig 8.10's phases
 PHASES = (("t0–t1 resting on the floor, no hand", 0.0, 1.0),
@@ -182,7 +184,14 @@ def stability(rec: dict[str, NDArray[np.float64]], lo: NDArray[np.float64]) -> d
             if early > 1e-4:  # an impact with an oscillation worth measuring (> 1 µm RMS)
                 ratios.append(late / early)
     press = (t >= PHASES[2][1]) & (t < PHASES[3][2])
-    losses = int(sum(np.count_nonzero(mask[:-1, a] & ~mask[1:, a] & press[1:]) for a in range(3)))
+    gap = int(round(BOUNCE_S / dt))
+    losses = 0  # bounces: a contact lost and regained on the same axis within BOUNCE_S
+    for a in range(3):
+        ends = np.flatnonzero(mask[:-1, a] & ~mask[1:, a] & press[1:]) + 1
+        starts = np.flatnonzero(~mask[:-1, a] & mask[1:, a]) + 1
+        for k in ends:
+            nxt = starts[np.searchsorted(starts, k):]
+            losses += int(nxt.size > 0 and nxt[0] - k <= gap)
     press_s = float(np.count_nonzero(press) * dt)
     power = -np.gradient(np.asarray(rec["energy"]), t)  # dE/dt into the hand
     exchanged = float(np.sum(np.abs(power)) * dt)
@@ -201,7 +210,7 @@ def stability(rec: dict[str, NDArray[np.float64]], lo: NDArray[np.float64]) -> d
     return {"peak_penetration_cm": {"left (x)": float(peak[0]), "floor (y)": float(peak[1]), "back (z)": float(peak[2])},
             "impacts": len(onsets), "impacts_measured": len(ratios),
             "decay_ratio_median": decay, "decay_ratio_max": float(np.max(ratios)) if ratios else 0.0,
-            "decay_ok": ok_decay, "contact_losses_per_s_pressing": chatter, "chatter_ok": ok_chatter,
+            "decay_ok": ok_decay, "bounces_per_s_pressing": chatter, "chatter_ok": ok_chatter,
             "energy_into_hand_Ncm": energy, "energy_exchanged_Ncm": exchanged,
             "energy_tolerance_Ncm": ENERGY_TOL * exchanged, "passive": ok_energy,
             "peak_force_N": float(np.linalg.norm(rec["f1"], axis=1).max()),
@@ -227,7 +236,7 @@ def main_corner(args) -> int:
 
         plots = corner_figures(runs, args.plots)
     report = {"test": "§8.6 hard contact in the stiff box's corner", "phases": [list(p) for p in PHASES],
-              "criteria": {"decay_ratio_median_max": DECAY_MAX, "contact_losses_per_s_max": CHATTER_MAX,
+              "criteria": {"decay_ratio_median_max": DECAY_MAX, "bounces_per_s_max": CHATTER_MAX, "bounce_window_s": BOUNCE_S,
                            "energy_into_hand_max_fraction": ENERGY_TOL},
               "runs": [r.to_dict() for r in runs], "as_expected": ok, "plots": plots}
     if args.json:
@@ -240,7 +249,8 @@ def main_corner(args) -> int:
             print(f"  peak penetration (cm): {pk}")
             print(f"  decay after impacts: median {f['decay_ratio_median']:.3f} (≤ {DECAY_MAX}), "
                   f"{f['impacts_measured']} of {f['impacts']} impacts measured")
-            print(f"  contact losses while pressing: {f['contact_losses_per_s_pressing']:.2f}/s (≤ {CHATTER_MAX})")
+            print(f"  bounces while pressing (contact lost and regained within {BOUNCE_S * 1e3:.0f} ms): "
+                  f"{f['bounces_per_s_pressing']:.2f}/s (≤ {CHATTER_MAX})")
             print(f"  energy into the hand: {f['energy_into_hand_Ncm']:.3f} N·cm of {f['energy_exchanged_Ncm']:.2f} "
                   f"exchanged (≤ {f['energy_tolerance_Ncm']:.3f}): {'passive' if f['passive'] else 'ACTIVE'}")
         for p in plots:
