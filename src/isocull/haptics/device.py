@@ -221,25 +221,6 @@ class Hand:
             return c0, a0, c0, a0, 0.0
         return c0, a0, prev[1], prev[2], t - prev[0]
 
-    def _targets(self, t: float) -> tuple[NDArray, NDArray, NDArray, NDArray, bool]:
-        """(c0, a0, ċ0, ω0, has_axis) of the path at t as arrays for :func:`_hand_wrench` (rates by
-        the backward difference over the last call, a forward one at the first)."""
-        c0, a0 = self._path(t)
-        prev = self._prev
-        if prev is not None and t > prev[0]:
-            dt, c1, a1 = t - prev[0], prev[1], prev[2]
-            vt = [(x - y) / dt for x, y in zip(c0, c1)]
-            at = [(x - y) / dt for x, y in zip(a0, a1)] if a0 is not None and a1 is not None else None
-        else:
-            dt = 1e-5
-            c1, a1 = self._path(t + dt)
-            vt = [(y - x) / dt for x, y in zip(c0, c1)]
-            at = [(y - x) / dt for x, y in zip(a0, a1)] if a0 is not None and a1 is not None else None
-        self._prev = (t, c0, a0)
-        wt = _crossf(a0, at) if at is not None else (0.0, 0.0, 0.0)
-        has_axis = a0 is not None
-        return (np.array(c0), np.array(a0 if has_axis else (0.0, 1.0, 0.0)), np.array(vt), np.array(wt), has_axis)
-
     def wrench(self, t: float, centre: ArrayLike, velocity: ArrayLike, axis: ArrayLike,
                omega: ArrayLike) -> tuple[NDArray, NDArray]:
         """(f N, τ N·cm) on the pen at its centre for the pen state (cm, cm/s, unit axis, rad/s) at t:
