@@ -167,6 +167,7 @@ class ExcavatorEnvironment:
         self.workspace = BoundingBox(workspace_lo, workspace_hi)
         self.gains = gains
         self.air_damping, self.impulse, self.impulse_cycles = air_damping, impulse, impulse_cycles
+        self.exit_margin = 0.1  # cm above ground before the bucket counts as out (2–3 encoder counts)
         self.k_soil, self.c_cut, self.v_cut, self.b_soil = k_soil, c_cut, v_cut, b_soil
         self.g_load, self.dump_angle = g_load, dump_angle
         self.k_rot, self.b_rot = k_rot, b_rot
@@ -240,7 +241,10 @@ class ExcavatorEnvironment:
         # -- ground ---------------------------------------------------------------------------------
         d = m.ground_y - cy
         fx = fy = fz = 0.0
-        if d > 0.0:
+        # hysteresis: out of the ground only once the teeth are exit_margin above it, so encoder
+        # quantization at the surface does not re-enter (and re-fire the entry impulse) every cycle
+        if d > 0.0 or (st.in_ground and d > -self.exit_margin):
+            d = max(d, 0.0)
             if not st.in_ground:
                 st.in_ground = True
                 st.entries += 1
