@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from isocull.errors import StudyError
 from isocull.reproduce.chapter4 import _sec_4_3, _sec_4_4, _table_4_1
 from isocull.reproduce import devices as _devices
+from isocull.reproduce import haptics as _haptics
 from isocull.reproduce import pen as _pen
 from isocull.reproduce.core import Reproduction, study_path
 from isocull.reproduce.elbow import _fig_3_3, _fig_5_2
