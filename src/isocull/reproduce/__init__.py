@@ -42,6 +42,7 @@ REPRODUCTIONS: dict[str, tuple[str, Callable[..., Reproduction]]] = {
     "table-5.5-fine": ("Stewart platform at half the design spacing, 3.9·10⁸ designs (not in `all`)", _table_5_5_fine),
     **_devices.REPRODUCTIONS,  # chapter 7: device comparison (fig-7.4, fig-7.5, tables 7.2–7.4)
     **_pen.REPRODUCTIONS,  # chapter 7: the 5-DOF pen (tables 7.6–7.8, fig-7.6)
+    **_haptics.REPRODUCTIONS,  # chapter 8: the pen's datasheet (Table 8.1) and §8.6's hard contact
 }
 #: ids that ``reproduce all`` leaves out (long runs, recorded in the docs instead)
 NOT_IN_ALL = ("table-5.5-fine", *_devices.NOT_IN_ALL, *_pen.NOT_IN_ALL)
