@@ -1,4 +1,4 @@
-"""Command line: ``isocull run | reproduce | bench | demo | robots | coarse-fine | device | haptics``.
+"""Command line: ``isocull run | report | reproduce | bench | demo | robots | coarse-fine | device | haptics``.
 
 ``main(argv) -> int``; exit code 0 on success, 2 for bad input (with one clear message
 naming the field and value, never a traceback), 1 for a reproduction that does not match.
@@ -43,6 +43,13 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--checkpoint", metavar="FILE", help="write the solver state here; resume from it if it exists")
     r.add_argument("--checkpoint-interval", type=float, default=30.0, metavar="S", help="seconds between checkpoints")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    rr = sub.add_parser("report", help="write a self-contained HTML report of a study or of a `run --json` result")
+    rr.add_argument("input", metavar="RESULT.json|STUDY.toml", help="a result of `isocull run --json`, or a study to run")
+    rr.add_argument("-o", "--output", default="report.html", metavar="FILE", help="the HTML file (default report.html)")
+    rr.add_argument("--study", metavar="STUDY.toml", help="the study of a RESULT.json (default: the one it names)")
+    rr.add_argument("--max-poses", type=int, default=3000, metavar="N",
+                    help="evaluate the optimum at most at N poses for the σ figure (subsample above)")
+    rr.add_argument("--quiet", action="store_true", help="no progress lines")
     rp = sub.add_parser("reproduce", help="reproduce a thesis figure or table")
     rp.add_argument("id", nargs="?", help="reproduction id (see --list), or 'all'")
     rp.add_argument("--list", action="store_true", help="list the reproductions")
@@ -51,6 +58,7 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="the smaller variants used by the test suite (where they exist)")
     rp.add_argument("--markdown", metavar="FILE", nargs="?", const="docs/reproduction.md",
                     help="also write the report as Markdown (default docs/reproduction.md)")
+    rp.add_argument("--html", metavar="DIR", help="write DIR/ID.html per reproduction and DIR/index.html (self-contained)")
     b = sub.add_parser("bench", help="kernel and study benchmarks")
     b.add_argument("--json", action="store_true")
     b.add_argument("--quick", action="store_true", help="small sizes (smoke test)")
@@ -137,9 +145,23 @@ def _run(args, out: Console, err: Console) -> int:
             res = CullingSolver(problem, checkpoint=args.checkpoint, checkpoint_interval=args.checkpoint_interval,
                                 callback=cb).run()
     if args.json:
-        print(res.to_json())
+        from pathlib import Path
+
+        print(json.dumps(json_safe({**res.to_dict(), "study": str(Path(args.study).resolve())})))
     else:
         _print_result(out, res)
+    return 0
+
+
+def _report(args, out: Console, err: Console) -> int:
+    from isocull.errors import StudyError
+    from isocull.report import write_report
+
+    if args.max_poses < 1:
+        raise StudyError("--max-poses", args.max_poses, "must be ≥ 1")
+    log = None if args.quiet else (lambda m: err.print(m, markup=False, highlight=False))
+    path = write_report(args.input, args.output, study=args.study, max_poses=args.max_poses, log=log)
+    out.print(f"wrote {path}", markup=False, highlight=False, soft_wrap=True)
     return 0
 
 
@@ -154,6 +176,13 @@ def _reproduce(args, out: Console) -> int:
                 out.print(f"{k:12s} {title}")
         return 0
     ids = [k for k in REPRODUCTIONS if k not in NOT_IN_ALL] if args.id == "all" else [args.id]
+    if args.html:  # fail before the runs, not after
+        from pathlib import Path
+
+        from isocull.errors import StudyError
+
+        if Path(args.html).exists() and not Path(args.html).is_dir():
+            raise StudyError("--html", args.html, "is a file, not a folder")
     reps = []
     for i in ids:
         if not args.json:
@@ -173,6 +202,10 @@ def _reproduce(args, out: Console) -> int:
 
         for rep in reps:
             plots += reproduction_figures(rep, args.plots)
+    if args.html:
+        from isocull.report import write_reproduction_pages
+
+        plots += write_reproduction_pages(reps, args.html)
     if args.json:
         payload = [r.to_dict() for r in reps] if args.id == "all" else reps[0].to_dict()
         print(json.dumps(json_safe(payload)))
@@ -282,6 +315,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.cmd == "run":
             return _run(args, out, err)
+        if args.cmd == "report":
+            return _report(args, out, err)
         if args.cmd == "reproduce":
             return _reproduce(args, out)
         if args.cmd == "bench":
