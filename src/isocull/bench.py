@@ -216,4 +216,19 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         "engine": bench_engine(repeats=1 if quick else 3, designs=20_000 if quick else None),
         "startup": bench_startup(repeats=1 if quick else 2),
         "haptics": bench_haptics(seconds=0.5 if quick else 3.0, n_steps=2000 if quick else 20000),
+        "distributed": _bench_distributed(quick),
     }
+
+
+def _bench_distributed(quick: bool) -> dict[str, Any]:
+    """The ray backend's speed-up, messages and model (:func:`isocull.distributed.bench_ray`; issue 13),
+    skipped in ``--quick`` and without the ``ray`` extra."""
+    if quick:
+        return {"skipped": "--quick"}
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        return {"skipped": "ray is not installed: pip install 'isocull[ray]'"}
+    from isocull.distributed import bench_ray
+
+    return bench_ray()

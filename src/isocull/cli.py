@@ -43,6 +43,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--checkpoint", metavar="FILE", help="write the solver state here; resume from it if it exists")
     r.add_argument("--checkpoint-interval", type=float, default=30.0, metavar="S", help="seconds between checkpoints")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    from isocull.distributed import add_backend_options
+
+    add_backend_options(r)
     rr = sub.add_parser("report", help="write a self-contained HTML report of a study or of a `run --json` result")
     rr.add_argument("input", metavar="RESULT.json|STUDY.toml", help="a result of `isocull run --json`, or a study to run")
     rr.add_argument("-o", "--output", default="report.html", metavar="FILE", help="the HTML file (default report.html)")
@@ -140,10 +143,17 @@ def _run(args, out: Console, err: Console) -> int:
         if study.method == "exhaustive":
             if args.checkpoint:
                 err.print("note: --checkpoint applies to culling only; exhaustive search runs without it")
+            if args.backend != "local":
+                err.print("note: --backend applies to culling only; exhaustive search runs locally")
             res = exhaustive(problem, callback=cb)
-        else:
+        elif args.backend == "local" and args.address is None and args.workers is None:
             res = CullingSolver(problem, checkpoint=args.checkpoint, checkpoint_interval=args.checkpoint_interval,
                                 callback=cb).run()
+        else:
+            from isocull.distributed import cull_problem
+
+            res = cull_problem(problem, args.backend, args.address, args.workers, callback=cb,
+                               checkpoint=args.checkpoint, checkpoint_interval=args.checkpoint_interval)
     if args.json:
         from pathlib import Path
 

@@ -189,7 +189,9 @@ class CullingSolver:
     :meth:`_workspace_search` ((5.4)/(5.16) and the incumbent update (5.5)/(5.17)) and
     :meth:`_design_sweep` ((5.6)–(5.8)/(5.18)–(5.20), the stop test (5.10)/(5.22)). The state
     is a :class:`SolverState` plus three arrays over design indices (σ_min upper bounds,
-    σ_max lower bounds, alive flags).
+    σ_max lower bounds, alive flags). The state transitions (:meth:`_choose_first`,
+    :meth:`_searched`, :meth:`_swept`, :meth:`_close_loop`) are apart from the kernel calls, so
+    :class:`isocull.distributed.RaySolver` runs the same ones over sharded arrays.
 
     Args:
         problem: from :meth:`Problem.from_study`.
@@ -271,7 +273,7 @@ class CullingSolver:
     # -- the algorithm ------------------------------------------------------------
     def run(self) -> Result:
         """Run (or resume) to the end, or until the callback asks to stop."""
-        compile_s = _compile_time(self.p)
+        compile_s = self._compile()
         t0 = time.perf_counter() - self.st.wall_s
         steps = {"init": self._initial_candidate, "workspace": self._workspace_search, "sweep": self._design_sweep}
         try:
@@ -292,12 +294,12 @@ class CullingSolver:
             msg += "; every design is singular or unreachable somewhere in the workspace (value 0 or below)"
         return self._result(Status.OPTIMAL, msg, compile_s)
 
-    def _initial_candidate(self) -> None:
-        """Mark the designs meeting the constraints alive and choose p₀ (5.3).
+    def _compile(self) -> float:
+        """Seconds spent compiling the engine loops (about 0 when they load from the disk cache)."""
+        return _compile_time(self.p)
 
-        p₀ is the study's first candidate (default: the middle of every axis), or the first
-        feasible design if that one is not, or §5.5's good first guess (``warm_start``).
-        """
+    def _initial_candidate(self) -> None:
+        """Mark the designs meeting the constraints alive, then choose p₀ (:meth:`_choose_first`)."""
         p, st, k = self.p, self.st, self.p.kernels
         chunk = p.study.search.chunk
         while st.init_pos < self.N:
@@ -312,13 +314,22 @@ class CullingSolver:
                 st.first_feasible = int(first)
             st.init_pos = end
             self._progress("init", end, self.N)
+        self._choose_first(lambda d: bool(self.alive[d]))
+
+    def _choose_first(self, is_alive: Callable[[int], bool]) -> None:
+        """p₀ (5.3), once the feasible designs are known (``is_alive(d)``; none: done).
+
+        p₀ is the study's first candidate (default: the middle of every axis), or the first
+        feasible design if that one is not, or §5.5's good first guess (``warm_start``).
+        """
+        p, st = self.p, self.st
         if st.feasible == 0:
             st.phase = "done"
             return
-        init = p.initial if self.alive[p.initial] else st.first_feasible
+        init = p.initial if is_alive(p.initial) else st.first_feasible
         if p.study.search.warm_start > 1:
             guess, st.warm_start_evaluations = _warm_start(p)
-            if guess >= 0 and self.alive[guess]:
+            if guess >= 0 and is_alive(guess):
                 init = guess
         st.candidate = int(init)
         st.phase = "workspace"
@@ -326,35 +337,41 @@ class CullingSolver:
     def _workspace_search(self) -> None:
         """(5.4)/(5.16): the candidate's extremes over the whole workspace, then (5.5)/(5.17).
 
-        The search stops once the candidate is proven no better than ŝ (§5.5, ``truncate``);
-        a complete search that beats ŝ (or ties it with a smaller index) makes it the incumbent,
-        and the old incumbent or the beaten candidate is culled.
+        The search stops once the candidate is proven no better than ŝ (§5.5, ``truncate``).
+        """
+        p, st = self.p, self.st
+        inc = st.incumbent
+        ws = p.kernels.ws_search(st.candidate, p.ctx, inc.value, inc.index, p.study.search.truncate, p.study.search.block)
+        for d in self._searched(*ws):
+            self.alive[d] = 0
+        self._progress("workspace", st.loop, st.loop)
+
+    def _searched(self, lo: float, ilo: int, hi: float, ihi: int, ev: int, nu: int, nn: int, complete: bool) -> list[int]:
+        """(5.5)/(5.17) from the candidate's search; returns the designs it removes from P_i.
+
+        A complete search that beats ŝ (or ties it with a smaller index) makes the candidate
+        the incumbent and removes the old one; otherwise the beaten candidate is removed.
         """
         p, st = self.p, self.st
         inc, cand = st.incumbent, st.candidate
-        lo, ilo, hi, ihi, ev, nu, nn, complete = p.kernels.ws_search(
-            cand, p.ctx, inc.value, inc.index, p.study.search.truncate, p.study.search.block
-        )
         st.workspace_evaluations += int(ev)
         st.unreachable += int(nu)
         st.nonfinite += int(nn)
         value = _value_of(p, lo, hi)
         present = st.feasible - sum(r["culled"] for r in st.loops)
-        removed = 0
+        removed = []
         if complete and (value > inc.value or (value == inc.value and cand < inc.index) or inc.index < 0):
             if inc.index >= 0:
-                self.alive[inc.index] = 0
-                removed += 1
+                removed.append(inc.index)
             st.incumbent = Incumbent(cand, value, lo, hi, int(ilo), int(ihi))
         else:
-            self.alive[cand] = 0
-            removed += 1
-        st.pending = PendingLoop(st.loop, cand, value, bool(complete), present, removed, int(ev))
+            removed.append(cand)
+        st.pending = PendingLoop(st.loop, cand, value, bool(complete), present, len(removed), int(ev))
         st.x_a = int(ilo)
         st.x_b = int(ihi) if p.is_gii else -1
         st.sweep = SweepProgress()
         st.phase = "sweep"
-        self._progress("workspace", st.loop, st.loop)
+        return removed
 
     def _design_sweep(self) -> None:
         """(5.6)–(5.8)/(5.18)–(5.20): every live design at x̲_i (and x̃_i), then (5.10)/(5.22).
@@ -366,17 +383,32 @@ class CullingSolver:
         sw, chunk = st.sweep, p.study.search.chunk
         while sw.pos < self.N:
             end = min(self.N, sw.pos + chunk)
-            _present, cul, ev, best, bidx, nu, nn = k.design_sweep(
+            _present, *part = k.design_sweep(
                 sw.pos, end, p.ctx, self.ub, self.lb, self.alive, st.x_a, st.x_b, st.incumbent.value, st.incumbent.index
             )
-            sw.culled += int(cul)
-            sw.evaluations += int(ev)
-            st.unreachable += int(nu)
-            st.nonfinite += int(nn)
-            if bidx >= 0 and (best > sw.best or (best == sw.best and bidx < sw.best_index) or sw.best_index < 0):
-                sw.best, sw.best_index = float(best), int(bidx)
+            self._swept(*part)
             sw.pos = end
             self._progress("sweep", end, self.N)
+        self._close_loop()
+
+    def _swept(self, culled: int, evaluations: int, best: float, best_index: int, nu: int, nn: int) -> None:
+        """Add one part of the sweep (a chunk or a shard): culls (5.7), evaluations, the best bound (5.8).
+
+        The best is the largest bound, ties to the smallest index: parts combine in any order.
+        """
+        st = self.st
+        sw = st.sweep
+        sw.culled += int(culled)
+        sw.evaluations += int(evaluations)
+        st.unreachable += int(nu)
+        st.nonfinite += int(nn)
+        if best_index >= 0 and (best > sw.best or (best == sw.best and best_index < sw.best_index) or sw.best_index < 0):
+            sw.best, sw.best_index = float(best), int(best_index)
+
+    def _close_loop(self) -> None:
+        """The loop's row (Table 5.8), then p_{i+1} (5.8)/(5.20), or done (5.10)/(5.22)."""
+        st = self.st
+        sw = st.sweep
         row = st.pending
         st.design_evaluations += sw.evaluations
         st.loops.append({
@@ -479,9 +511,18 @@ def exhaustive(problem: Problem, *, chunk: int = 1 << 16, callback: Callback | N
 
 
 def cull(study: Study | Problem, *, callback: Callback | None = None, checkpoint: str | Path | None = None,
-         checkpoint_interval: float = 30.0) -> Result:
-    """Front door: certified optimum of a study by the culling algorithm."""
+         checkpoint_interval: float = 30.0, backend: str = "local", address: str | None = None,
+         workers: int | None = None) -> Result:
+    """Front door: certified optimum of a study by the culling algorithm.
+
+    ``backend="ray"`` shards the designs over ``workers`` Ray actors on the cluster at ``address``
+    (:func:`isocull.distributed.cull_problem`; ``checkpoint`` is then a directory); same result.
+    """
     problem = study if isinstance(study, Problem) else Problem.from_study(study)
+    if backend != "local" or address is not None or workers is not None:
+        from isocull.distributed import cull_problem
+
+        return cull_problem(problem, backend, address, workers, callback, checkpoint, checkpoint_interval)
     return CullingSolver(problem, checkpoint=checkpoint, checkpoint_interval=checkpoint_interval, callback=callback).run()
 
 

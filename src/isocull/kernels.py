@@ -44,7 +44,7 @@ from isocull._svd import CERT_MARGIN, MAX_DIM, extreme_sv, gram_into, rayleigh_l
 from isocull.expressions import STACK, run_program
 from isocull.orientation import rotation_into
 
-__all__ = ["INDEX_GII", "INDEX_INERTIA", "INDEX_INVCOND", "KERNEL_SIGNATURE", "Kernels", "build_kernels"]
+__all__ = ["INDEX_GII", "INDEX_INERTIA", "INDEX_INVCOND", "KERNEL_SIGNATURE", "Kernels", "WS_START", "build_kernels"]
 
 INDEX_GII = 0
 INDEX_INVCOND = 1
@@ -55,6 +55,9 @@ I_CONV, I_M, I_N, I_INDEX, I_AUG, I_ROTCOL, I_SCALED, I_DIAG, I_FRAME, I_CERT = 
 FRAME_BASE, FRAME_PLANAR, FRAME_SPATIAL = 0, 1, 2
 
 _F32_INF = np.float32(np.inf)
+
+#: The extremes (lo, i_lo, far, hi, i_hi) before any pose: the start of every workspace search.
+WS_START = (math.inf, -1, 0.0, -math.inf, -1)
 
 #: The type of every robot matrix kernel: kernel(p, x, out) -> distance (see isocull.robots.base).
 KERNEL_SIGNATURE = types.float64(types.float64[::1], types.float64[::1], types.float64[:, ::1])
@@ -353,13 +356,16 @@ def _scratch(ctx):
         np.empty((MAX_DIM, MAX_DIM)),
     )
 
-def _ws_search(mk, d, ctx, s_hat, inc, early, block):
-    """Workspace search of design d: (lo, i_lo, hi, i_hi, evals, n_unreach, n_nonfinite, complete).
+def _ws_search(mk, d, ctx, s_hat, inc, early, block, first, last, lo, i_lo, far, hi, i_hi):
+    """Workspace search of design d at search positions [first, last), continuing from the extremes
+    (lo, i_lo, far, hi, i_hi): (lo, i_lo, far, hi, i_hi, evals, n_unreach, n_nonfinite, complete).
 
     Poses are visited in the workspace's search order (:attr:`Workspace.order`: the boundary
     first, coarse to fine), so a candidate that is worse than the incumbent is usually shown to
     be so in the first block and its truncated search (§5.5) stops there; the extremes are
-    still broken by the smallest pose index, as a search in index order would.
+    still broken by the smallest pose index, as a search in index order would. The extremes
+    are minima of total orders ((v0, far, pose) and (−v1, pose)), so searches of disjoint
+    ranges combine exactly (:mod:`isocull.distributed` splits a search by pose ranges).
     """
     poses = ctx[5]
     template = ctx[4]
@@ -370,11 +376,6 @@ def _ws_search(mk, d, ctx, s_hat, inc, early, block):
     p0 = np.empty(template.shape[0])
     sjv0 = np.empty(max(ctx[6].shape[0], 1))
     decode(d, ctx, p0, sjv0, np.empty(STACK))
-    lo = math.inf
-    i_lo = -1
-    far = 0.0
-    hi = -math.inf
-    i_hi = -1
     evals = 0
     nu = 0
     nn = 0
@@ -382,10 +383,11 @@ def _ws_search(mk, d, ctx, s_hat, inc, early, block):
     v0 = np.empty(block)
     v1 = np.empty(block)
     cd = np.empty(block, dtype=np.int8)
-    start = 0
+    start = max(first, 0)
+    last = min(last, M)
     complete = True
-    while start < M:
-        end = min(M, start + block)
+    while start < last:
+        end = min(last, start + block)
         cnt = end - start
         per = (cnt + nchunk - 1) // nchunk
         lo_b = lo
@@ -420,6 +422,8 @@ def _ws_search(mk, d, ctx, s_hat, inc, early, block):
             # every design that cannot reach it either (any argmin is valid in 5.4); then the
             # smallest pose index, whatever order the poses were visited in
             fk = v1[t] if (kind == INDEX_GII and cd[t] == 1) else 0.0
+            if fk != fk:  # a NaN distance counts as infinitely far (as for s'' (5.28)): a total order
+                fk = -math.inf
             if v0[t] < lo or (v0[t] == lo and (fk < far or (fk == far and xi < i_lo))):
                 lo = v0[t]
                 i_lo = xi
@@ -433,18 +437,19 @@ def _ws_search(mk, d, ctx, s_hat, inc, early, block):
                 nn += 1
         evals += cnt
         start = end
-        if early and start < M:
+        if early and start < last:
             val = lo
             if kind == INDEX_GII:
                 val = ratio_bound(lo, hi) if hi > 0.0 else (0.0 if lo <= 0.0 else math.inf)
             if worse(val, d, s_hat, inc):
                 complete = False
                 break
-    return lo, i_lo, hi, i_hi, evals, nu, nn, complete
+    return lo, i_lo, far, hi, i_hi, evals, nu, nn, complete
 
-def _design_sweep(mk, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc):
+def _design_sweep(mk, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
     """Update bounds of live designs in [start, end) at poses xa, xb (xb < 0: none), cull.
 
+    The state arrays hold designs [base, base + len): design d is entry d − base (a shard).
     Returns (present, culled, evals, best_bound, best_index, n_unreach, n_nonfinite).
     """
     poses = ctx[5]
@@ -482,14 +487,15 @@ def _design_sweep(mk, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc):
         best = -math.inf
         bidx = -1
         for d in range(start + c * per, min(end, start + (c + 1) * per)):
-            if alive[d] == 0:
+            e = d - base
+            if alive[e] == 0:
                 continue
             present += 1
             if d == inc:
                 continue
             decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
-            u = ub[d]
-            l = lb[d] if kind == INDEX_GII else np.float32(0.0)
+            u = ub[e]
+            l = lb[e] if kind == INDEX_GII else np.float32(0.0)
             dead = False
             for w in range(2):
                 if w == 1 and (xb < 0 or xb == xa):
@@ -523,11 +529,11 @@ def _design_sweep(mk, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc):
                 if worse(bound, d, s_hat, inc):
                     dead = True
                     break
-            ub[d] = u
+            ub[e] = u
             if kind == INDEX_GII:
-                lb[d] = l
+                lb[e] = l
             if dead:
-                alive[d] = 0
+                alive[e] = 0
                 culled += 1
                 continue
             if bound > best or (bound == best and d < bidx):
@@ -556,8 +562,11 @@ def _design_sweep(mk, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc):
         r_nn.sum(),
     )
 
-def _init_alive(start, end, ctx, alive):
-    """Mark feasible designs (constraints hold) in [start, end): (count, first feasible index)."""
+def _init_alive(start, end, ctx, alive, base):
+    """Mark feasible designs (constraints hold) in [start, end): (count, first feasible index).
+
+    ``alive`` holds designs [base, base + len), as in :func:`_design_sweep`.
+    """
     template = ctx[4]
     total = end - start
     nchunk = 64 if total > 4096 else 1
@@ -573,7 +582,7 @@ def _init_alive(start, end, ctx, alive):
         slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
         for d in range(start + c * per, min(end, start + (c + 1) * per)):
             ok = decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
-            alive[d] = 1 if ok else 0
+            alive[d - base] = 1 if ok else 0
             if ok:
                 cnt += 1
                 if first < 0:
@@ -640,10 +649,12 @@ def _exhaustive(mk, start, end, ctx, values):
 _LOOPS = {"ws_search": _ws_search, "design_sweep": _design_sweep, "init_alive": _init_alive, "exhaustive": _exhaustive}
 _COMPILED: dict[tuple[str, object], object] = {}
 _ARGS = {
-    "ws_search": lambda ctx: (_KERNEL, types.int64, ctx, types.float64, types.int64, types.boolean, types.int64),
+    "ws_search": lambda ctx: (_KERNEL, types.int64, ctx, types.float64, types.int64, types.boolean, types.int64,
+                              types.int64, types.int64, types.float64, types.int64, types.float64, types.float64,
+                              types.int64),
     "design_sweep": lambda ctx: (_KERNEL, types.int64, types.int64, ctx, types.float32[::1], types.float32[::1],
-                                 types.uint8[::1], types.int64, types.int64, types.float64, types.int64),
-    "init_alive": lambda ctx: (types.int64, types.int64, ctx, types.uint8[::1]),
+                                 types.uint8[::1], types.int64, types.int64, types.float64, types.int64, types.int64),
+    "init_alive": lambda ctx: (types.int64, types.int64, ctx, types.uint8[::1], types.int64),
     "exhaustive": lambda ctx: (_KERNEL, types.int64, types.int64, ctx, types.float64[::1]),
 }
 
@@ -673,13 +684,22 @@ class Kernels:
         self.matrix_kernel = matrix_kernel
 
     def ws_search(self, d, ctx, s_hat, inc, early, block):
-        return _loop("ws_search", ctx)(self.matrix_kernel, d, ctx, s_hat, inc, early, block)
+        """The whole workspace of design d (5.4)/(5.16): (lo, i_lo, hi, i_hi, evals, n_unreach, n_nonfinite, complete)."""
+        lo, i_lo, _far, hi, i_hi, ev, nu, nn, complete = self.ws_range(d, ctx, 0, ctx[5].shape[0], block, s_hat, inc, early)
+        return lo, i_lo, hi, i_hi, ev, nu, nn, complete
 
-    def design_sweep(self, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc):
-        return _loop("design_sweep", ctx)(self.matrix_kernel, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc)
+    def ws_range(self, d, ctx, first, last, block, s_hat=-math.inf, inc=-1, early=False, extremes=WS_START):
+        """Search positions [first, last) of design d, continuing from ``extremes`` = (lo, i_lo, far, hi, i_hi).
 
-    def init_alive(self, start, end, ctx, alive):
-        return _loop("init_alive", ctx)(start, end, ctx, alive)
+        Returns (lo, i_lo, far, hi, i_hi, evals, n_unreach, n_nonfinite, complete).
+        """
+        return _loop("ws_search", ctx)(self.matrix_kernel, d, ctx, s_hat, inc, early, block, first, last, *extremes)
+
+    def design_sweep(self, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc, base=0):
+        return _loop("design_sweep", ctx)(self.matrix_kernel, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
+
+    def init_alive(self, start, end, ctx, alive, base=0):
+        return _loop("init_alive", ctx)(start, end, ctx, alive, base)
 
     def exhaustive(self, start, end, ctx, values):
         return _loop("exhaustive", ctx)(self.matrix_kernel, start, end, ctx, values)

@@ -1,0 +1,525 @@
+"""The culling algorithm (thesis §5.2) on a Ray cluster: design shards on actors, one driver.
+
+The design index space [0, N) is split into K contiguous shards (:func:`shard_layout`), each
+held by one Ray actor with that shard's culling state: the σ_min upper bounds, σ_max lower
+bounds and alive flags that :class:`~isocull.cull.CullingSolver` keeps, restricted to the
+shard. The driver, :class:`RaySolver`, is a :class:`~isocull.cull.CullingSolver` whose three
+steps send work to the actors; the state transitions between them (p₀ (5.3), the incumbent
+update (5.5)/(5.17), p_{i+1} (5.8)/(5.20), the stop test (5.10)/(5.22)) and the
+:class:`~isocull.result.Result` are the local solver's own methods. Per loop i:
+
+1. the workspace search of p_i, (5.4)/(5.16): each block of the search order (the unit of
+   §5.5's truncated search) is split into pose ranges, one per actor, all continuing from the
+   extremes so far; the driver combines the extremes (minima of total orders, so exactly) and
+   applies the truncation test after each block as the compiled search does;
+2. the design sweep, (5.6)–(5.8), (5.11), (5.18)–(5.20): the driver broadcasts x̲_i, x̃_i, ŝ,
+   p̂ and the designs step 1 removed; each actor sweeps its shard with the compiled kernel and
+   returns its culls, evaluations and best surviving bound; the driver picks p_{i+1} (largest
+   bound, ties to the smallest design index).
+
+So a run returns the local engine's result bit for bit, evaluation counts and per-loop rows
+included, for any number of actors. Messages are a few hundred bytes per actor and round,
+independent of N and M.
+
+Faults: after its sweep each actor writes its shard (``shard-A-B-loopC.npz``); the driver then
+commits ``driver.json`` (the :class:`~isocull.cull.SolverState`, the layout and C). A dead actor
+is started again from its shard of the last commit and its call repeated (every call is
+deterministic given that state); a driver started on a directory holding a commit resumes from
+it, with any number of workers. On a multi-node cluster the directory must be shared.
+"""
+
+from __future__ import annotations
+
+import argparse
+import bisect
+import json
+import math
+import os
+import pickle
+import re
+import shutil
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from isocull.cull import Callback, CullingSolver, SolverState, _compile_time
+from isocull.errors import CheckpointError, IsocullError, StudyError
+from isocull.kernels import WS_START, ratio_bound, worse
+from isocull.result import Result
+from isocull.robots import known_robots
+from isocull.study import Problem, Study
+
+__all__ = ["BACKENDS", "RaySolver", "STATS", "actor_pool", "add_backend_options", "bench_ray", "combine_extremes",
+           "cull_problem", "shard_layout"]
+
+BACKENDS = ("local", "ray")
+STATE_FILE = "driver.json"
+FORMAT = 1
+#: Per-loop figures of :attr:`RaySolver.stats` (seconds: wall of the rounds, slowest actor per round
+#: summed, mean actor per round summed, all actors' compute, all actors' checkpoint writes).
+STATS = ("rounds", "bytes_sent", "bytes_received", "round_s", "critical_s", "balanced_s", "compute_s", "checkpoint_s")
+
+
+def _ray():
+    """The ``ray`` module, imported on first use; a :class:`StudyError` saying how to install it."""
+    try:
+        import ray
+    except ImportError:
+        raise StudyError("backend", "ray", "needs the ray extra: pip install 'isocull[ray]'") from None
+    return ray
+
+
+def shard_layout(N: int, K: int) -> list[tuple[int, int]]:
+    """K contiguous, near-equal design ranges [a, b) covering [0, N) (at most N, at least one)."""
+    K = max(1, min(K, N))
+    cuts = [N * k // K for k in range(K + 1)]
+    return [(cuts[k], cuts[k + 1]) for k in range(K)]
+
+
+def _cpu_share(K: int) -> float:
+    """CPUs per actor for K new actors: the cluster's free CPUs / K (Ray takes whole CPUs above 1)."""
+    share = float(_ray().available_resources().get("CPU", 0.0)) / K
+    return share if share < 1 else float(math.floor(share))
+
+
+def actor_pool(workers: int, cpus: float | None = None) -> list[Any]:
+    """``workers`` idle shard actors for ``RaySolver(pool=...)``: processes started once for many runs.
+
+    Args:
+        workers: how many.
+        cpus: Ray CPUs each (default :func:`_cpu_share`); spread over the nodes.
+    """
+    remote = _ray().remote(_Shard).options(num_cpus=_cpu_share(workers) if cpus is None else cpus, max_restarts=0,
+                                           scheduling_strategy="SPREAD")
+    return [remote.remote() for _ in range(workers)]
+
+
+def combine_extremes(ext: tuple, part: tuple, gii: bool) -> tuple:
+    """The extremes (lo, i_lo, far, hi, i_hi) of (5.4) over two sets of poses, from each set's.
+
+    x̲ is the least (σ_min, −distance, pose) and x̃ (GII) the least (−σ_max, pose): minima of
+    total orders, so the searches of any pose ranges combine in any order to the whole search.
+    """
+    lo, ilo, far, hi, ihi = ext
+    plo, pilo, pfar, phi, pihi = part
+    if plo < lo or (plo == lo and (pfar < far or (pfar == far and pilo < ilo))):
+        lo, ilo, far = plo, pilo, pfar
+    if gii and (phi > hi or (phi == hi and pihi < ihi)):
+        hi, ihi = phi, pihi
+    return lo, ilo, far, hi, ihi
+
+
+def _shard_file(directory: Path, a: int, b: int, tag: int) -> Path:
+    return directory / f"shard-{a}-{b}-loop{tag}.npz"
+
+
+_SHARD_NAME = re.compile(r"^shard-(\d+)-(\d+)-loop(\d+)\.npz$")
+
+
+class _Shard:
+    """One actor: designs [a, b) and their culling state, the local solver's arrays restricted.
+
+    :meth:`setup` points it at a problem and a shard (an actor of a pool serves run after run).
+    Every method returns (payload, compute seconds, checkpoint seconds).
+    """
+
+    def setup(self, study: Study, robot: type | None, a: int, b: int, directory: str, threads: int) -> tuple:
+        import numba
+        import ray
+
+        from isocull.robots import register
+
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+        if robot is not None and robot.name not in known_robots():
+            register(robot)  # a robot registered in the driver's process only
+        self.p = Problem.from_study(study)
+        compile_s = _compile_time(self.p)
+        self.a, self.b, self.dir = a, b, Path(directory)
+        self.ub = np.full(b - a, np.inf, dtype=np.float32)
+        self.lb = np.zeros(b - a if self.p.is_gii else 1, dtype=np.float32)
+        self.alive = np.zeros(b - a, dtype=np.uint8)
+        ctx = ray.get_runtime_context()
+        return {"pid": os.getpid(), "node": ctx.get_node_id(), "cpus": ctx.get_assigned_resources().get("CPU", 0.0),
+                "threads": numba.get_num_threads(), "compile_s": compile_s}, 0.0, 0.0
+
+    def init(self) -> tuple[tuple[int, int], float, float]:
+        """P₀ of the shard: the designs meeting the constraints (5.3); then its loop-0 checkpoint."""
+        t0 = time.perf_counter()
+        if self.p.design.constraints:
+            cnt, first = self.p.kernels.init_alive(self.a, self.b, self.p.ctx, self.alive, self.a)
+        else:
+            self.alive[:] = 1
+            cnt, first = self.b - self.a, self.a
+        return (int(cnt), int(first)), time.perf_counter() - t0, self._save(0)
+
+    def is_alive(self, d: int) -> tuple[bool, float, float]:
+        return bool(self.alive[d - self.a]), 0.0, 0.0
+
+    def search(self, d: int, first: int, last: int, block: int, extremes: tuple) -> tuple[tuple, float, float]:
+        """Search positions [first, last) of design d's workspace (part of (5.4)/(5.16))."""
+        t0 = time.perf_counter()
+        lo, ilo, far, hi, ihi, ev, nu, nn, _ = self.p.kernels.ws_range(d, self.p.ctx, first, last, block, extremes=extremes)
+        part = (float(lo), int(ilo), float(far), float(hi), int(ihi), int(ev), int(nu), int(nn))
+        return part, time.perf_counter() - t0, 0.0
+
+    def sweep(self, kills: list[int], xa: int, xb: int, s_hat: float, inc: int, tag: int) -> tuple[tuple, float, float]:
+        """Remove ``kills`` (5.5)/(5.17), sweep the shard at x̲_i, x̃_i ((5.6)–(5.8), (5.18)–(5.20)), checkpoint."""
+        t0 = time.perf_counter()
+        for d in kills:
+            self.alive[d - self.a] = 0
+        _present, cul, ev, best, bidx, nu, nn = self.p.kernels.design_sweep(
+            self.a, self.b, self.p.ctx, self.ub, self.lb, self.alive, xa, xb, s_hat, inc, self.a)
+        part = (int(cul), int(ev), float(best), int(bidx), int(nu), int(nn))
+        return part, time.perf_counter() - t0, self._save(tag)
+
+    def _save(self, tag: int) -> float:
+        t0 = time.perf_counter()
+        f = _shard_file(self.dir, self.a, self.b, tag)
+        tmp = f.with_name(f.name + ".tmp.npz")
+        meta = json.dumps({"fingerprint": self.p.study.fingerprint(), "range": [self.a, self.b], "tag": tag})
+        np.savez(tmp, ub=self.ub, lb=self.lb, alive=self.alive, meta=np.array(meta))
+        os.replace(tmp, f)
+        _shard_file(self.dir, self.a, self.b, tag - 2).unlink(missing_ok=True)  # the driver has committed tag − 1
+        return time.perf_counter() - t0
+
+    def restore(self, layout: list[tuple[int, int]], tag: int) -> tuple[None, float, float]:
+        """Load the shard's state after loop ``tag`` from the shard files of ``layout`` (any layout)."""
+        t0 = time.perf_counter()
+        for a, b in layout:
+            lo, hi = max(a, self.a), min(b, self.b)
+            if lo >= hi:
+                continue
+            f = _shard_file(self.dir, a, b, tag)
+            try:
+                with np.load(f, allow_pickle=False) as z:
+                    meta = json.loads(str(z["meta"]))
+                    ub, lb, alive = z["ub"], z["lb"], z["alive"]
+            except Exception as exc:  # noqa: BLE001 - a missing or unreadable file is one user error
+                raise CheckpointError(f"checkpoint {f}: cannot be read ({exc}); on a cluster the checkpoint "
+                                      "directory must be shared by every node") from None
+            if meta.get("fingerprint") != self.p.study.fingerprint() or meta.get("range") != [a, b]:
+                raise CheckpointError(f"checkpoint {f} belongs to another study or shard")
+            self.ub[lo - self.a:hi - self.a] = ub[lo - a:hi - a]
+            self.alive[lo - self.a:hi - self.a] = alive[lo - a:hi - a]
+            if self.p.is_gii:
+                self.lb[lo - self.a:hi - self.a] = lb[lo - a:hi - a]
+        return None, time.perf_counter() - t0, 0.0
+
+
+class RaySolver(CullingSolver):
+    """The culling solver with its design state in K Ray actors (see the module docstring).
+
+    Args:
+        problem: from :meth:`Problem.from_study`.
+        workers: K, the number of shards and actors (default: one per node of the cluster).
+        address: the cluster: None (this process's Ray, started on this machine if not running),
+            ``"auto"`` or ``"HOST:PORT"``.
+        checkpoint: directory for the shard files and ``driver.json``; a run resumes from the
+            commit it holds. Default: a temporary directory, removed at the end.
+        callback: as for :class:`CullingSolver`, called after the initialization, after each
+            workspace search and after each committed loop.
+        threads: Numba threads per actor (default: the cluster's CPUs / K, at least 1).
+        max_restarts: how often one call may find its actor dead and start it again.
+        pool: actors from :func:`actor_pool` to use (and leave running) instead of new ones.
+
+    Attributes:
+        actors: the actor handles, shard k's at index k (``ray.kill`` one to test recovery).
+        stats: per-loop wall time, round trips, bytes sent and received (pickled arguments and
+            results), actors' compute and checkpoint seconds.
+        fault_hook: test hook, called as ``fault_hook(method, round)`` once a round's calls are sent.
+    """
+
+    def __init__(self, problem: Problem, *, workers: int | None = None, address: str | None = None,
+                 checkpoint: str | Path | None = None, callback: Callback | None = None,
+                 threads: int | None = None, max_restarts: int = 3, pool: list[Any] | None = None):
+        self.p, self.N, self.callback, self.st = problem, problem.design.size, callback, SolverState()
+        self.workers, self.threads, self.max_restarts, self.pool = workers, threads, max_restarts, pool
+        self._ray = _ray()
+        self._own_dir = checkpoint is None
+        self.checkpoint = Path(tempfile.mkdtemp(prefix="isocull-ray-") if checkpoint is None else checkpoint)
+        if self.checkpoint.exists() and not self.checkpoint.is_dir():
+            raise CheckpointError(f"checkpoint {self.checkpoint}: the ray backend checkpoints into a directory; "
+                                  "this is a file")
+        self.checkpoint.mkdir(parents=True, exist_ok=True)
+        self.actors: list[Any] = []
+        self.layout: list[tuple[int, int]] = []
+        self._base: tuple[list[tuple[int, int]], int] | None = None  # (layout, loop) the actors' state derives from
+        self._kills: list[int] = []
+        self.restarts = 0
+        self.fault_hook: Callable[[str, int], None] | None = None
+        self.stats: dict[str, Any] = {"startup_s": 0.0, "rounds": 0, "loops": []}
+        self._acc = self._new_acc()
+        self._started_ray = not self._ray.is_initialized()
+        if self._started_ray:
+            self._ray.init(**({"include_dashboard": False} if address is None else {"address": address}))
+        self._load()
+
+    @property
+    def state_bytes_per_design(self) -> float:
+        return 9.0 if self.p.is_gii else 5.0  # float32 bounds (one for minimax) and an alive byte, on the actors
+
+    # -- checkpoints: shard files written by the actors, driver.json committed here ------------
+    def _load(self) -> None:
+        f = self.checkpoint / STATE_FILE
+        if not f.exists():
+            return
+        try:
+            d = json.loads(f.read_text())
+        except (OSError, ValueError) as exc:
+            raise CheckpointError(f"checkpoint {f}: cannot be read ({exc})") from None
+        if d.get("format") != FORMAT or d.get("fingerprint") != self.p.study.fingerprint() or d.get("N") != self.N:
+            raise CheckpointError(f"checkpoint {f} belongs to another study (fingerprint {d.get('fingerprint')}, this "
+                                  f"study {self.p.study.fingerprint()}) or isocull version; remove it or pick another")
+        self.st = SolverState.from_json(d["state"], str(f))
+        self._base = ([tuple(r) for r in d["layout"]], int(d["tag"]))
+
+    def _commit(self) -> None:
+        """Write driver.json for the state the actors' files of ``self._base`` belong to."""
+        layout, tag = self._base
+        d = {"format": FORMAT, "fingerprint": self.p.study.fingerprint(), "N": self.N,
+             "layout": [list(r) for r in layout], "tag": tag, "state": self.st.to_json()}
+        f = self.checkpoint / STATE_FILE
+        tmp = f.with_name(f.name + ".tmp")
+        tmp.write_text(json.dumps(d))
+        os.replace(tmp, f)
+        keep = {_shard_file(self.checkpoint, a, b, t).name for a, b in layout for t in (tag, tag + 1)}
+        for old in self.checkpoint.glob("shard-*.npz"):  # older loops, and an earlier layout's files
+            m = _SHARD_NAME.match(old.name)
+            if m and old.name not in keep and int(m[3]) <= tag:
+                old.unlink(missing_ok=True)
+
+    def _save(self) -> None:
+        """Nothing to do: the last commit is on disk, and a resumed run repeats the loop in progress."""
+
+    def _maybe_save(self, force: bool = False) -> None:
+        """Commits happen once per loop (:meth:`_design_sweep`)."""
+
+    # -- actors ------------------------------------------------------------------------------
+    def _compile(self) -> float:
+        """Set the actors up (started, or taken from the pool) and restore a commit; the slowest compile."""
+        if self.st.phase == "done":
+            return 0.0
+        t0, ray = time.perf_counter(), self._ray
+        K = self.workers or (len(self.pool) if self.pool else sum(1 for n in ray.nodes() if n.get("Alive")))
+        if self.pool is not None and K > len(self.pool):
+            raise StudyError("workers", K, f"more than the pool's {len(self.pool)} actors")
+        self.layout = shard_layout(self.N, K)
+        K = len(self.layout)
+        self._robot = self.p.robot if self.p.study.robot in known_robots() else None
+        self.actors = self.pool if self.pool is not None else actor_pool(K)
+        self._threads = self.threads or max(1, int(float(ray.cluster_resources().get("CPU", 1.0)) / K))
+        try:
+            infos = self._round("setup", [(k, self._setup_args(k)) for k in range(K)], retries=0)
+        except ray.exceptions.RayActorError as exc:
+            raise IsocullError(f"the ray backend's actors could not start: {exc}") from None
+        self.stats["actors"] = infos
+        if self._base is not None:
+            self._round("restore", [(k, self._base) for k in range(K)])
+        self.stats["startup_s"] = time.perf_counter() - t0
+        self._acc = self._new_acc()
+        return max(i["compile_s"] for i in infos)
+
+    def _setup_args(self, k: int) -> tuple:
+        return self.p.study, self._robot, *self.layout[k], str(self.checkpoint), self._threads
+
+    def _restart(self, k: int) -> None:
+        """Start shard k's actor again, from the state of ``self._base`` (its last checkpoint)."""
+        self.restarts += 1
+        self._ray.kill(self.actors[k])
+        self.actors[k] = actor_pool(1, self.stats["actors"][k]["cpus"])[0]  # a pool's list is repaired in place
+        self._ray.get(self.actors[k].setup.remote(*self._setup_args(k)))
+        if self._base is not None:
+            self._ray.get(self.actors[k].restore.remote(*self._base))
+
+    def _round(self, method: str, calls: list[tuple[int, tuple]], retries: int | None = None) -> list[Any]:
+        """Call ``method`` on the actors of ``calls`` = [(k, args)] at once; a dead actor is restarted and its call repeated."""
+        ray, retries = self._ray, self.max_restarts if retries is None else retries
+        t0 = time.perf_counter()
+        refs = [getattr(self.actors[k], method).remote(*args) for k, args in calls]
+        self.stats["rounds"] += 1
+        if self.fault_hook is not None:
+            self.fault_hook(method, self.stats["rounds"])
+        out = []
+        for (k, args), ref in zip(calls, refs):
+            for attempt in range(retries + 1):
+                try:
+                    out.append(ray.get(ref))
+                    break
+                except ray.exceptions.RayActorError:
+                    if attempt == retries:
+                        raise
+                    self._restart(k)
+                    ref = getattr(self.actors[k], method).remote(*args)
+        acc = self._acc
+        acc["rounds"] += 1
+        acc["bytes_sent"] += sum(len(pickle.dumps((method, args))) for _, args in calls)
+        acc["bytes_received"] += sum(len(pickle.dumps(r)) for r in out)
+        acc["round_s"] += time.perf_counter() - t0
+        acc["critical_s"] += max(c + s for _, c, s in out)
+        acc["balanced_s"] += sum(c + s for _, c, s in out) / len(out)
+        acc["compute_s"] += sum(c for _, c, _ in out)
+        acc["checkpoint_s"] += sum(s for _, _, s in out)
+        return [r for r, _, _ in out]
+
+    @staticmethod
+    def _new_acc() -> dict[str, Any]:
+        return dict.fromkeys(STATS, 0) | {"t0": time.perf_counter()}
+
+    def _close_stats(self, label: str | int) -> None:
+        acc, self._acc = self._acc, self._new_acc()
+        self.stats["loops"].append({"loop": label, "wall_s": time.perf_counter() - acc.pop("t0"), **acc})
+
+    def _shard_of(self, d: int) -> int:
+        return bisect.bisect_right([a for a, _ in self.layout], d) - 1
+
+    def close(self) -> None:
+        """Stop the actors (not a pool's); remove a temporary checkpoint directory; stop Ray if started here."""
+        for a in self.actors if self.pool is None else []:
+            self._ray.kill(a)
+        self.actors = []
+        if self._own_dir:
+            shutil.rmtree(self.checkpoint, ignore_errors=True)
+        if self._started_ray:
+            self._ray.shutdown()
+            self._started_ray = False
+
+    def run(self) -> Result:
+        """Run (or resume) to the end, or until the callback asks to stop; the actors stop with it."""
+        try:
+            return super().run()
+        finally:
+            self.close()
+
+    # -- the three steps of §5.2 on the shards ------------------------------------------------
+    def _initial_candidate(self) -> None:
+        """P₀ shard by shard (5.3), then p₀ (:meth:`CullingSolver._choose_first`); commit loop 0."""
+        st = self.st
+        for cnt, first in self._round("init", [(k, ()) for k in range(len(self.layout))]):
+            st.feasible += cnt
+            if st.first_feasible < 0 and first >= 0:  # shards in index order: the first is the smallest
+                st.first_feasible = first
+        st.init_pos = self.N
+        self._base = (self.layout, 0)
+        self._progress("init", self.N, self.N)
+        self._choose_first(lambda d: self._round("is_alive", [(self._shard_of(d), (d,))])[0])
+        self._commit()
+        self._close_stats("init")
+
+    def _workspace_search(self) -> None:
+        """(5.4)/(5.16) split by pose ranges (:meth:`_search`), then (5.5)/(5.17) on the driver."""
+        p, st = self.p, self.st
+        inc = st.incumbent
+        ws = self._search(st.candidate, inc.value, inc.index, p.study.search.truncate, p.study.search.block)
+        self._kills = self._searched(*ws)
+        self._progress("workspace", st.loop, st.loop)
+
+    def _search(self, d: int, s_hat: float, inc: int, early: bool, block: int) -> tuple:
+        """Design d's workspace search, as :meth:`Kernels.ws_search` returns it (same evaluations).
+
+        Each block of ``block`` search positions is split over the actors; after it, the search
+        stops if the bound so far proves d no better than ŝ (§5.5). Before the first incumbent
+        nothing can stop it, so the whole workspace is one round.
+        """
+        M, K, gii = self.p.workspace.size, len(self.layout), self.p.is_gii
+        lo, ilo, far, hi, ihi = WS_START
+        ev = nu = nn = 0
+        step = block if (early and inc >= 0) else M
+        start = 0
+        while start < M:
+            end = min(M, start + step)
+            n = min(K, end - start)
+            cuts = [start + (end - start) * j // n for j in range(n + 1)]
+            ext = (lo, ilo, far, hi, ihi)
+            for part in self._round("search", [(j, (d, cuts[j], cuts[j + 1], block, ext)) for j in range(n)]):
+                lo, ilo, far, hi, ihi = combine_extremes((lo, ilo, far, hi, ihi), part[:5], gii)
+                ev, nu, nn = ev + part[5], nu + part[6], nn + part[7]
+            start = end
+            if early and start < M:
+                val = lo if not gii else (ratio_bound(lo, hi) if hi > 0.0 else (0.0 if lo <= 0.0 else math.inf))
+                if worse(val, d, s_hat, inc):
+                    return lo, ilo, hi, ihi, ev, nu, nn, False
+        return lo, ilo, hi, ihi, ev, nu, nn, True
+
+    def _design_sweep(self) -> None:
+        """(5.6)–(5.8)/(5.18)–(5.20) shard by shard; p_{i+1} or (5.10)/(5.22); commit the loop."""
+        st = self.st
+        inc, tag = st.incumbent, st.loop + 1
+        kills: list[list[int]] = [[] for _ in self.layout]
+        for d in self._kills:
+            kills[self._shard_of(d)].append(d)
+        calls = [(k, (kills[k], st.x_a, st.x_b, inc.value, inc.index, tag)) for k in range(len(self.layout))]
+        for part in self._round("sweep", calls):
+            self._swept(*part)
+        st.sweep.pos = self.N
+        self._base, self._kills = (self.layout, tag), []
+        self._close_loop()
+        self._commit()
+        self._close_stats(st.loop - 1)
+        self._progress("sweep", self.N, self.N)
+
+
+def cull_problem(problem: Problem | Study, backend: str = "local", address: str | None = None,
+                 workers: int | None = None, callback: Callback | None = None, checkpoint: str | Path | None = None,
+                 checkpoint_interval: float = 30.0) -> Result:
+    """The culling optimum (§5.2) on the chosen backend: the single entry of ``isocull run``.
+
+    Args:
+        problem: a :class:`Problem` (or a :class:`Study`); culling runs whatever its method.
+        backend: ``"local"`` (:class:`CullingSolver`, checkpoint = a file) or ``"ray"``
+            (:class:`RaySolver`, checkpoint = a directory).
+        address, workers: the Ray cluster and the number of shards (ray only).
+        callback: receives :class:`~isocull.cull.Progress`; returning True stops the run.
+        checkpoint_interval: seconds between local checkpoints (ray commits every loop).
+
+    Raises:
+        StudyError: an unknown backend, workers < 1, ray options with the local backend, or
+            ``backend="ray"`` without ray installed.
+    """
+    if backend not in BACKENDS:
+        raise StudyError("backend", backend, "unknown backend; known: " + ", ".join(BACKENDS))
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise StudyError("workers", workers, "must be an integer ≥ 1")
+    problem = problem if isinstance(problem, Problem) else Problem.from_study(problem)
+    if backend == "local":
+        for name, value in (("address", address), ("workers", workers)):
+            if value is not None:
+                raise StudyError(name, value, "applies to the ray backend only (--backend ray)")
+        return CullingSolver(problem, checkpoint=checkpoint, checkpoint_interval=checkpoint_interval,
+                             callback=callback).run()
+    return RaySolver(problem, workers=workers, address=address, checkpoint=checkpoint, callback=callback).run()
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be ≥ 1, got {value}")
+    return value
+
+
+def add_backend_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--backend {local,ray}``, ``--address`` and ``--workers K`` to the ``run`` subparser.
+
+    ``parser`` is the top-level parser (its ``run`` subcommand gets the options) or the ``run``
+    subparser itself.
+    """
+    run = parser
+    for action in parser._actions:  # noqa: SLF001 - argparse has no public accessor for subparsers
+        if isinstance(action, argparse._SubParsersAction) and "run" in action.choices:  # noqa: SLF001
+            run = action.choices["run"]
+    run.add_argument("--backend", choices=BACKENDS, default="local",
+                     help="local: this process; ray: design shards on Ray actors (needs isocull[ray])")
+    run.add_argument("--address", metavar="ADDR",
+                     help='Ray cluster: "auto" or HOST:PORT (default: start Ray on this machine)')
+    run.add_argument("--workers", type=_positive_int, metavar="K",
+                     help="Ray actors, one contiguous design shard each (default: one per node)")
+
+
+def bench_ray(study: str = "rr-mass-fine", workers: tuple[int, ...] = (1, 2), **kw: Any) -> dict[str, Any]:
+    """Wall time, messages and a speed-up model of the ray backend (:func:`isocull.distributed_bench.bench_ray`)."""
+    from isocull.distributed_bench import bench_ray as bench
+
+    return bench(study, workers, **kw)
