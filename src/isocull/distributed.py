@@ -81,9 +81,16 @@ def shard_layout(N: int, K: int) -> list[tuple[int, int]]:
 
 
 def _cpu_share(K: int) -> float:
-    """CPUs per actor for K new actors: the cluster's free CPUs / K (Ray takes whole CPUs above 1)."""
-    share = float(_ray().available_resources().get("CPU", 0.0)) / K
-    return share if share < 1 else float(math.floor(share))
+    """CPUs Ray reserves per shard actor: none.
+
+    An earlier rule reserved the cluster's free CPUs / K; ``available_resources`` lags actor
+    creation and release, so a pool made right after another (or a restarted actor) could ask for
+    CPUs still counted as taken and wait forever (a hang seen in a fresh-clone CI run). Actors now
+    reserve nothing: each sets its own Numba thread count, and ``SPREAD`` still places the K
+    actors on different nodes where it can.
+    """
+    del K
+    return 0.0
 
 
 def actor_pool(workers: int, cpus: float | None = None) -> list[Any]:
