@@ -21,6 +21,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from browser import chromium
 
 from isocull.cli import main
 from isocull.reproduce import Reproduction, study_path
@@ -259,12 +260,6 @@ def test_reproduction_page_numbers_the_explanations():
 # ---- in the browser --------------------------------------------------------------------------
 
 
-def _chromium() -> str | None:
-    for cand in (shutil.which("chromium"), "/usr/bin/chromium", shutil.which("chromium-browser")):
-        if cand and os.path.exists(cand):
-            return cand
-    return None
-
 
 def test_browser_renders_the_report(pages, tmp_path):
     """In headless Chromium the report (opened from a file:// URL) logs no console error or page error, every
@@ -274,7 +269,7 @@ def test_browser_renders_the_report(pages, tmp_path):
         from playwright.sync_api import sync_playwright
     except ImportError:
         pytest.skip("no playwright: pip install 'playwright>=1.40' (the isocull[browser] extra)")
-    exe = _chromium()
+    exe = chromium()
     if exe is None:
         pytest.skip("no Chromium: install Debian's chromium package")
     with sync_playwright() as p:

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import pytest
+from browser import chromium
 
 from isocull.haptics import viewer
 from isocull.haptics.viewer import KinematicSimulation, ViewerServer, main_view, replay_html
@@ -251,12 +252,6 @@ def test_cli_live_falls_back_to_the_kinematic_stand_in(monkeypatch, capsys):
 # ---- in the browser --------------------------------------------------------------------------
 
 
-def _chromium() -> str | None:
-    for cand in (shutil.which("chromium"), "/usr/bin/chromium", shutil.which("chromium-browser")):
-        if cand and os.path.exists(cand):
-            return cand
-    return None
-
 
 @pytest.fixture(scope="module")
 def browser():
@@ -264,7 +259,7 @@ def browser():
         from playwright.sync_api import sync_playwright
     except ImportError:
         pytest.skip("no playwright: pip install 'playwright>=1.40' (the isocull[browser] extra)")
-    exe = _chromium()
+    exe = chromium()
     if exe is None:
         pytest.skip("no Chromium: install Debian's chromium package")
     with sync_playwright() as p:
