@@ -43,7 +43,7 @@ from isocull.haptics.pen import HOME, PenDesign, joint_torques, tip_jacobian, ti
 __all__ = ["CMD_BRAKE", "CMD_FEXT", "CMD_KB_H", "CMD_KB_V", "CMD_KD_H", "CMD_KD_V", "CMD_KP_H", "CMD_KP_V",
            "CMD_MASK", "CMD_WIDTH", "CMD_XE", "ControllerParams", "ControllerState", "FAULT_NONFINITE", "FAULT_OK",
            "FAULT_WATCHDOG", "PARAMS_SIZE", "Sense", "THESIS_BOX_GAINS", "actuate", "bench_step", "box_command",
-           "clear_fault", "empty_command", "fit_gravity", "init", "measure", "step"]
+           "clear_fault", "empty_command", "fit_gravity", "gravity_forces", "init", "measure", "step"]
 
 # -- the environment command: float64 (2, 16), row 0 the bottom tip t1, row 1 the top tip t2 ----
 CMD_XE = 0  #: columns 0–2: position error x_e = x_d − x per base axis (cm; zero off contact)
@@ -330,6 +330,21 @@ def measure(state, p, geo, q, t):
 
 
 @njit(cache=True, error_model="numpy")
+def _gravity_at(p, i, tip):
+    """§8.4's active counterbalance at tip i: (f_j, f_k) = (a + b (z − z0), c + d (y − y0)), N."""
+    g, r = _P_GRAV + 4 * i, _P_GREF + 2 * i
+    return p[g] + p[g + 1] * (tip[2] - p[r + 1]), p[g + 2] + p[g + 3] * (tip[1] - p[r])
+
+
+def gravity_forces(p: NDArray[np.float64], tips: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(2, 3) the gravity compensation :func:`actuate` adds at the two tips (N), for params array ``p``."""
+    g = np.zeros((2, 3))
+    for i in range(2):
+        g[i, 1], g[i, 2] = _gravity_at(p, i, np.ascontiguousarray(tips[i], dtype=np.float64))
+    return g
+
+
+@njit(cache=True, error_model="numpy")
 def actuate(state, p, cmd):
     """The fast loop's acting half (§8.4, Figs 8.6–8.8): PD+B contact force, gravity, rate limit, Jᵀ, saturation.
 
@@ -372,9 +387,9 @@ def actuate(state, p, cmd):
                         and state.released[i, a] >= p[_P_REARM]):
                     fa -= cmd[i, CMD_KB_H + off] * v
                 f[i, a] = fa + cmd[i, CMD_FEXT + a]
-            g, r = _P_GRAV + 4 * i, _P_GREF + 2 * i
-            f[i, 1] += p[g] + p[g + 1] * (state.tips[i, 2] - p[r + 1])
-            f[i, 2] += p[g + 2] + p[g + 3] * (state.tips[i, 1] - p[r])
+            gj, gk = _gravity_at(p, i, state.tips[i])
+            f[i, 1] += gj
+            f[i, 2] += gk
             for a in range(3):
                 d = min(max(f[i, a] - state.f_prev[i, a], -rate), rate)
                 f[i, a] = state.f_prev[i, a] + d

@@ -243,17 +243,7 @@ class Simulation:
 
     def reaction(self) -> NDArray[np.float64]:
         """(2, 3) the reaction force at each tip this cycle (N): the commanded force less the gravity compensation."""
-        return self.state.f_prev - self._gravity(self.state.tips)
-
-    def _gravity(self, tips: NDArray[np.float64]) -> NDArray[np.float64]:
-        p = self._p
-        g = np.zeros((2, 3))
-        for i in range(2):
-            a, b, c, d = p[11 + 4 * i:15 + 4 * i]
-            y0, z0 = p[19 + 2 * i:21 + 2 * i]
-            g[i, 1] = a + b * (tips[i, 2] - z0)
-            g[i, 2] = c + d * (tips[i, 1] - y0)
-        return g
+        return self.state.f_prev - control.gravity_forces(self._p, self.state.tips)
 
     def tick(self) -> None:
         """One control period: the hand's target for this period, then the loop of the module docstring."""
@@ -311,7 +301,7 @@ class Simulation:
         c = 0.5 * (t1 + t2)
         a = (t2 - t1) / max(float(np.linalg.norm(t2 - t1)), 1e-12)
         scene = self.env.scene() if self.env is not None else {}
-        return {"t": float(dev.read()[1]), "t1": t1.tolist(), "t2": t2.tolist(), "centre": c.tolist(), "axis": a.tolist(),
+        return {"t": float(getattr(dev, "time", self.state.t_prev)), "t1": t1.tolist(), "t2": t2.tolist(), "centre": c.tolist(), "axis": a.tolist(),
                 "f1": self.f[0].tolist(), "f2": self.f[1].tolist(), "f": (self.f[0] + self.f[1]).tolist(),
                 "hand": {"centre": self.target_centre.tolist(), "engaged": self.engaged},
                 "fault": int(self.state.fault), "scene": scene}
