@@ -44,7 +44,7 @@ def digest(paths: Iterable[str | Path]) -> str:
 
 _ROOT = Path(__file__).resolve().parent
 # the modules whose code is compiled into the engine loops (everything they call)
-ENGINE_MODULES = ("kernels.py", "_svd.py", "expressions.py", "orientation.py", "_cache.py")
+ENGINE_MODULES = ("kernels.py", "_svd.py", "expressions.py", "orientation.py", "_cache.py", "_pipeline.py")
 
 
 def engine_sources() -> list[Path]:

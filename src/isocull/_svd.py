@@ -352,12 +352,12 @@ def extreme_sv(G, m, n, A, diag, off) -> tuple[float, float]:
         s0, s1 = sv_2x2(G[0, 0], G[0, 1], G[1, 0], G[1, 1])
         if s1 > 1e-150 and s1 < 1e150:
             return s0, s1
-        return _scaled_general(G, 2, 2, A, diag, off)
+        return _scaled_general(G, m, n, A, diag, off)  # m, n, not literals: one compiled fallback
     if m == 3 and n == 3:
         s0, s1, ok = sv_3x3(G[0, 0], G[0, 1], G[0, 2], G[1, 0], G[1, 1], G[1, 2], G[2, 0], G[2, 1], G[2, 2])
         if ok:
             return s0, s1
-        return _scaled_general(G, 3, 3, A, diag, off)
+        return _scaled_general(G, m, n, A, diag, off)
     if m == 1 or n == 1:
         s = 0.0
         for i in range(m):
@@ -476,7 +476,7 @@ def batch_extreme_sv(Gs, out_min, out_max):
                 if np.isfinite(a0 + a1 + a2 + a3):
                     s0, s1 = sv_2x2(a0, a1, a2, a3)
                     if not (s1 > 1e-150 and s1 < 1e150):
-                        s0, s1 = _scaled_general(Gs[b], 2, 2, A, diag, off)
+                        s0, s1 = _scaled_general(Gs[b], m, n, A, diag, off)
                 else:
                     s0, s1 = _nonfinite(Gs[b], 2, 2, A, diag, off)
                 out_min[b] = s0
@@ -495,7 +495,7 @@ def batch_extreme_sv(Gs, out_min, out_max):
                 if np.isfinite(g00 + g01 + g02 + g10 + g11 + g12 + g20 + g21 + g22):
                     s0, s1, ok = sv_3x3(g00, g01, g02, g10, g11, g12, g20, g21, g22)
                     if not ok:
-                        s0, s1 = _scaled_general(Gs[b], 3, 3, A, diag, off)
+                        s0, s1 = _scaled_general(Gs[b], m, n, A, diag, off)
                 else:
                     s0, s1 = _nonfinite(Gs[b], 3, 3, A, diag, off)
                 out_min[b] = s0

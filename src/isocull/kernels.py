@@ -35,11 +35,15 @@ down), so a bound ratio is never below the true one: culling stays exact.
 from __future__ import annotations
 
 import math
+import threading
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-from numba import njit, prange, typeof, types
+import numba
+from numba import njit, typeof, types
 
 from isocull import _cache
+from isocull._pipeline import EnginePipeline
 from isocull._svd import CERT_MARGIN, MAX_DIM, extreme_sv, gram_into, rayleigh_lower, shifted_pd
 from isocull.expressions import STACK, run_program
 from isocull.orientation import rotation_into
@@ -356,329 +360,319 @@ def _scratch(ctx):
         np.empty((MAX_DIM, MAX_DIM)),
     )
 
-def _ws_search(mk, d, ctx, s_hat, inc, early, block, first, last, lo, i_lo, far, hi, i_hi):
-    """Workspace search of design d at search positions [first, last), continuing from the extremes
-    (lo, i_lo, far, hi, i_hi): (lo, i_lo, far, hi, i_hi, evals, n_unreach, n_nonfinite, complete).
+@njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
+def _ws_piece(mk, ctx, p0, sjv0, a, b, lo_b, hi_b, cert):
+    """Search positions [a, b) of one design (p0, sjv0): its extremes and counts (one task).
 
-    Poses are visited in the workspace's search order (:attr:`Workspace.order`: the boundary
-    first, coarse to fine), so a candidate that is worse than the incumbent is usually shown to
-    be so in the first block and its truncated search (§5.5) stops there; the extremes are
-    still broken by the smallest pose index, as a search in index order would. The extremes
-    are minima of total orders ((v0, far, pose) and (−v1, pose)), so searches of disjoint
-    ranges combine exactly (:mod:`isocull.distributed` splits a search by pose ranges).
+    Returns (lo, i_lo, far, hi, i_hi, n_unreach, n_nonfinite): x̲ is the least (v0, far, pose)
+    and x̃ the greatest (v1, −pose) over the range, starting from :data:`WS_START`, so the
+    records of disjoint ranges combine exactly (:func:`_merge_extremes`). A pose certified
+    against (lo_b, hi_b), the extremes before this search step, cannot move them and is skipped.
+    """
+    poses = ctx[5]
+    order = ctx[14]
+    ip, fp, T, st = ctx[10].copy(), ctx[11].copy(), ctx[8].copy(), ctx[9].copy()
+    p = p0.copy()  # thread-local: reference counts on shared arrays make the threads contend
+    sjv = sjv0.copy()
+    kind = ip[I_INDEX]
+    G, Gs, Tx, A, dg, of, W = _scratch(ctx)
+    m = ip[I_M]
+    n = ip[I_N]
+    xv = np.empty(poses.shape[1])
+    lo, i_lo, far, hi, i_hi = WS_START
+    nu = 0
+    nn = 0
+    for t in range(a, b):
+        xi = order[t]
+        for q in range(xv.shape[0]):
+            xv[q] = poses[xi, q]
+        code, dist, H = scaled_matrix(mk, p, sjv, xv, ip, fp, T, st, G, Gs, Tx)
+        if code == 0 and cert and certify_pose(H, m, n, lo_b, hi_b, A, W):
+            continue  # certainly not a new extreme
+        smin = 0.0
+        smax = 0.0
+        if code == 0:
+            smin, smax = extreme_sv(H, m, n, A, dg, of)
+        v0, v1, code = index_values(ip, code, dist, smin, smax)
+        # x̲: least v0; among singular poses (GII) the farthest unreachable one, which culls
+        # every design that cannot reach it either (any argmin is valid in 5.4); then the
+        # smallest pose index, whatever order the poses were visited in
+        fk = v1 if (kind == INDEX_GII and code == 1) else 0.0
+        if fk != fk:  # a NaN distance counts as infinitely far (as for s'' (5.28)): a total order
+            fk = -math.inf
+        if v0 < lo or (v0 == lo and (fk < far or (fk == far and xi < i_lo))):
+            lo = v0
+            i_lo = xi
+            far = fk
+        if kind == INDEX_GII and (v1 > hi or (v1 == hi and xi < i_hi)):
+            hi = v1
+            i_hi = xi
+        if code == 1:
+            nu += 1
+        elif code == 2:
+            nn += 1
+    return lo, i_lo, far, hi, i_hi, nu, nn
+
+
+def _merge_extremes(e, r):
+    """Extremes e = (lo, i_lo, far, hi, i_hi) combined with a piece's record r (same order as :func:`_ws_piece`)."""
+    lo, i_lo, far, hi, i_hi = e
+    v0, x0, fk, v1, x1 = r[0], r[1], r[2], r[3], r[4]
+    if v0 < lo or (v0 == lo and (fk < far or (fk == far and x0 < i_lo))):
+        lo, i_lo, far = v0, x0, fk
+    if v1 > hi or (v1 == hi and x1 < i_hi):
+        hi, i_hi = v1, x1
+    return lo, i_lo, far, hi, i_hi
+
+
+@njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
+def _sweep_chunk(mk, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
+    """The design sweep (5.6)/(5.7) of designs [d0, d1) (one task; see :func:`_design_sweep`).
+
+    Returns (present, culled, evals, n_unreach, n_nonfinite, best_bound, best_index).
     """
     poses = ctx[5]
     template = ctx[4]
     kind = ctx[10][I_INDEX]
-    cert = _certificates(ctx[10])
-    order = ctx[14]
-    M = poses.shape[0]
-    p0 = np.empty(template.shape[0])
-    sjv0 = np.empty(max(ctx[6].shape[0], 1))
-    decode(d, ctx, p0, sjv0, np.empty(STACK))
+    G, Gs, Tx, A, dg, of, W = _scratch(ctx)
+    p = np.empty(template.shape[0])
+    sjv = np.empty(max(ctx[6].shape[0], 1))
+    stk = np.empty(STACK)
+    slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
+    cert = _certificates(ip)
+    m = ip[I_M]
+    n = ip[I_N]
+    xva = np.empty(poses.shape[1])
+    xvb = np.empty(poses.shape[1])
+    for q in range(xva.shape[0]):
+        xva[q] = poses[xa, q]
+        xvb[q] = poses[xb, q] if xb >= 0 else 0.0
+    present = 0
+    culled = 0
     evals = 0
     nu = 0
     nn = 0
-    nchunk = 16
-    v0 = np.empty(block)
-    v1 = np.empty(block)
-    cd = np.empty(block, dtype=np.int8)
-    start = max(first, 0)
-    last = min(last, M)
-    complete = True
-    while start < last:
-        end = min(last, start + block)
-        cnt = end - start
-        per = (cnt + nchunk - 1) // nchunk
-        lo_b = lo
-        hi_b = hi
-        for c in prange(nchunk):
-            G, Gs, Tx, A, dg, of, W = _scratch(ctx)
-            ip, fp, T, st = ctx[10], ctx[11], ctx[8], ctx[9]
-            m = ip[I_M]
-            n = ip[I_N]
-            xv = np.empty(poses.shape[1])
-            for t in range(c * per, min(cnt, (c + 1) * per)):
-                xi = order[start + t]
-                for q in range(xv.shape[0]):
-                    xv[q] = poses[xi, q]
-                code, dist, H = scaled_matrix(mk, p0, sjv0, xv, ip, fp, T, st, G, Gs, Tx)
-                if code == 0 and cert and certify_pose(H, m, n, lo_b, hi_b, A, W):
-                    v0[t] = math.inf  # certainly not a new extreme
-                    v1[t] = -math.inf
-                    cd[t] = 0
-                    continue
-                smin = 0.0
-                smax = 0.0
-                if code == 0:
-                    smin, smax = extreme_sv(H, m, n, A, dg, of)
-                a, b, code = index_values(ip, code, dist, smin, smax)
-                v0[t] = a
-                v1[t] = b
-                cd[t] = code
-        for t in range(cnt):
-            xi = order[start + t]
-            # x̲: least v0; among singular poses (GII) the farthest unreachable one, which culls
-            # every design that cannot reach it either (any argmin is valid in 5.4); then the
-            # smallest pose index, whatever order the poses were visited in
-            fk = v1[t] if (kind == INDEX_GII and cd[t] == 1) else 0.0
-            if fk != fk:  # a NaN distance counts as infinitely far (as for s'' (5.28)): a total order
-                fk = -math.inf
-            if v0[t] < lo or (v0[t] == lo and (fk < far or (fk == far and xi < i_lo))):
-                lo = v0[t]
-                i_lo = xi
-                far = fk
-            if kind == INDEX_GII and (v1[t] > hi or (v1[t] == hi and xi < i_hi)):
-                hi = v1[t]
-                i_hi = xi
-            if cd[t] == 1:
-                nu += 1
-            elif cd[t] == 2:
-                nn += 1
-        evals += cnt
-        start = end
-        if early and start < last:
-            val = lo
-            if kind == INDEX_GII:
-                val = ratio_bound(lo, hi) if hi > 0.0 else (0.0 if lo <= 0.0 else math.inf)
-            if worse(val, d, s_hat, inc):
-                complete = False
-                break
-    return lo, i_lo, far, hi, i_hi, evals, nu, nn, complete
-
-def _design_sweep(mk, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
-    """Update bounds of live designs in [start, end) at poses xa, xb (xb < 0: none), cull.
-
-    The state arrays hold designs [base, base + len): design d is entry d − base (a shard).
-    Returns (present, culled, evals, best_bound, best_index, n_unreach, n_nonfinite).
-    """
-    poses = ctx[5]
-    template = ctx[4]
-    kind = ctx[10][I_INDEX]
-    total = end - start
-    nchunk = 64 if total > 4096 else 1
-    per = (total + nchunk - 1) // nchunk
-    r_present = np.zeros(nchunk, dtype=np.int64)
-    r_culled = np.zeros(nchunk, dtype=np.int64)
-    r_evals = np.zeros(nchunk, dtype=np.int64)
-    r_nu = np.zeros(nchunk, dtype=np.int64)
-    r_nn = np.zeros(nchunk, dtype=np.int64)
-    r_best = np.full(nchunk, -math.inf)
-    r_bidx = np.full(nchunk, -1, dtype=np.int64)
-    for c in prange(nchunk):
-        G, Gs, Tx, A, dg, of, W = _scratch(ctx)
-        p = np.empty(template.shape[0])
-        sjv = np.empty(max(ctx[6].shape[0], 1))
-        stk = np.empty(STACK)
-        slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
-        cert = _certificates(ip)
-        m = ip[I_M]
-        n = ip[I_N]
-        xva = np.empty(poses.shape[1])
-        xvb = np.empty(poses.shape[1])
-        for q in range(xva.shape[0]):
-            xva[q] = poses[xa, q]
-            xvb[q] = poses[xb, q] if xb >= 0 else 0.0
-        present = 0
-        culled = 0
-        evals = 0
-        nu = 0
-        nn = 0
-        best = -math.inf
-        bidx = -1
-        for d in range(start + c * per, min(end, start + (c + 1) * per)):
-            e = d - base
-            if alive[e] == 0:
-                continue
-            present += 1
-            if d == inc:
-                continue
-            decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
-            u = ub[e]
-            l = lb[e] if kind == INDEX_GII else np.float32(0.0)
-            dead = False
-            for w in range(2):
-                if w == 1 and (xb < 0 or xb == xa):
-                    break
-                code, dist, H = scaled_matrix(mk, p, sjv, xva if w == 0 else xvb, ip, fp, T, st, G, Gs, Tx)
-                evals += 1
-                if code == 1:
-                    nu += 1
-                elif code == 2:
-                    nn += 1
-                if code == 0 and cert and s_hat > 0.0 and s_hat < math.inf:
-                    cut, _l2 = certify_cull(H, m, n, u, l, s_hat, A, W)
-                    if cut:
-                        dead = True
-                        break
-                smin = 0.0
-                smax = 0.0
-                if code == 0:
-                    smin, smax = extreme_sv(H, m, n, A, dg, of)
-                a, b, code = index_values(ip, code, dist, smin, smax)
-                ua = up32(a)
-                if ua < u:
-                    u = ua
-                if kind == INDEX_GII:
-                    lb_ = down32(b)
-                    if lb_ > l:
-                        l = lb_
-                    bound = ratio_bound(u, l)
-                else:
-                    bound = np.float64(u)
-                if worse(bound, d, s_hat, inc):
-                    dead = True
-                    break
-            ub[e] = u
-            if kind == INDEX_GII:
-                lb[e] = l
-            if dead:
-                alive[e] = 0
-                culled += 1
-                continue
-            if bound > best or (bound == best and d < bidx):
-                best = bound
-                bidx = d
-        r_present[c] = present
-        r_culled[c] = culled
-        r_evals[c] = evals
-        r_nu[c] = nu
-        r_nn[c] = nn
-        r_best[c] = best
-        r_bidx[c] = bidx
     best = -math.inf
     bidx = -1
-    for c in range(nchunk):
-        if r_bidx[c] >= 0 and (r_best[c] > best or (r_best[c] == best and r_bidx[c] < bidx)):
-            best = r_best[c]
-            bidx = r_bidx[c]
-    return (
-        r_present.sum(),
-        r_culled.sum(),
-        r_evals.sum(),
-        best,
-        bidx,
-        r_nu.sum(),
-        r_nn.sum(),
-    )
+    for d in range(d0, d1):
+        e = d - base
+        if alive[e] == 0:
+            continue
+        present += 1
+        if d == inc:
+            continue
+        decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
+        u = ub[e]
+        l = lb[e] if kind == INDEX_GII else np.float32(0.0)
+        dead = False
+        for w in range(2):
+            if w == 1 and (xb < 0 or xb == xa):
+                break
+            code, dist, H = scaled_matrix(mk, p, sjv, xva if w == 0 else xvb, ip, fp, T, st, G, Gs, Tx)
+            evals += 1
+            if code == 1:
+                nu += 1
+            elif code == 2:
+                nn += 1
+            if code == 0 and cert and s_hat > 0.0 and s_hat < math.inf:
+                cut, _l2 = certify_cull(H, m, n, u, l, s_hat, A, W)
+                if cut:
+                    dead = True
+                    break
+            smin = 0.0
+            smax = 0.0
+            if code == 0:
+                smin, smax = extreme_sv(H, m, n, A, dg, of)
+            a, b, code = index_values(ip, code, dist, smin, smax)
+            ua = up32(a)
+            if ua < u:
+                u = ua
+            if kind == INDEX_GII:
+                lb_ = down32(b)
+                if lb_ > l:
+                    l = lb_
+                bound = ratio_bound(u, l)
+            else:
+                bound = np.float64(u)
+            if worse(bound, d, s_hat, inc):
+                dead = True
+                break
+        ub[e] = u
+        if kind == INDEX_GII:
+            lb[e] = l
+        if dead:
+            alive[e] = 0
+            culled += 1
+            continue
+        if bound > best or (bound == best and d < bidx):
+            best = bound
+            bidx = d
+    return present, culled, evals, nu, nn, best, bidx
 
-def _init_alive(start, end, ctx, alive, base):
-    """Mark feasible designs (constraints hold) in [start, end): (count, first feasible index).
 
-    ``alive`` holds designs [base, base + len), as in :func:`_design_sweep`.
-    """
+@njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
+def _alive_chunk(d0, d1, ctx, alive, base):
+    """Feasibility (the constraints hold) of designs [d0, d1) into alive: (count, first feasible index)."""
     template = ctx[4]
-    total = end - start
-    nchunk = 64 if total > 4096 else 1
-    per = (total + nchunk - 1) // nchunk
-    r_cnt = np.zeros(nchunk, dtype=np.int64)
-    r_first = np.full(nchunk, -1, dtype=np.int64)
-    for c in prange(nchunk):
-        p = np.empty(template.shape[0])
-        sjv = np.empty(max(ctx[6].shape[0], 1))
-        stk = np.empty(STACK)
-        cnt = 0
-        first = -1
-        slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
-        for d in range(start + c * per, min(end, start + (c + 1) * per)):
-            ok = decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
-            alive[d - base] = 1 if ok else 0
-            if ok:
-                cnt += 1
-                if first < 0:
-                    first = d
-        r_cnt[c] = cnt
-        r_first[c] = first
+    p = np.empty(template.shape[0])
+    sjv = np.empty(max(ctx[6].shape[0], 1))
+    stk = np.empty(STACK)
+    cnt = 0
     first = -1
-    for c in range(nchunk):
-        if r_first[c] >= 0:
-            first = r_first[c]
-            break
-    return r_cnt.sum(), first
+    slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
+    for d in range(d0, d1):
+        ok = decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
+        alive[d - base] = 1 if ok else 0
+        if ok:
+            cnt += 1
+            if first < 0:
+                first = d
+    return cnt, first
 
-def _exhaustive(mk, start, end, ctx, values):
-    """Exact index of every design in [start, end) into values (NaN if infeasible).
 
-    Returns (evals, n_unreach, n_nonfinite, feasible count).
-    """
+@njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
+def _exhaustive_chunk(mk, d0, d1, start, ctx, values):
+    """Exact index of designs [d0, d1) into values[d − start]: (evals, n_unreach, n_nonfinite, feasible)."""
     poses = ctx[5]
     template = ctx[4]
     kind = ctx[10][I_INDEX]
     M = poses.shape[0]
-    total = end - start
-    nchunk = 64 if total > 64 else 1
-    per = (total + nchunk - 1) // nchunk
-    r_evals = np.zeros(nchunk, dtype=np.int64)
-    r_nu = np.zeros(nchunk, dtype=np.int64)
-    r_nn = np.zeros(nchunk, dtype=np.int64)
-    r_ok = np.zeros(nchunk, dtype=np.int64)
-    for c in prange(nchunk):
-        G, Gs, Tx, A, dg, of, W = _scratch(ctx)
-        p = np.empty(template.shape[0])
-        sjv = np.empty(max(ctx[6].shape[0], 1))
-        stk = np.empty(STACK)
-        slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
-        xv = np.empty(poses.shape[1])
-        for d in range(start + c * per, min(end, start + (c + 1) * per)):
-            if not decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk):
-                values[d - start] = np.nan
-                continue
-            r_ok[c] += 1
-            lo = math.inf
-            hi = -math.inf
-            for xi in range(M):
-                for q in range(xv.shape[0]):
-                    xv[q] = poses[xi, q]
-                a, b, code = pair_a(mk, p, sjv, xv, ip, fp, T, st, G, Gs, Tx, A, dg, of)
-                if code == 1:
-                    r_nu[c] += 1
-                elif code == 2:
-                    r_nn[c] += 1
-                if a < lo:
-                    lo = a
-                if b > hi:
-                    hi = b
-            r_evals[c] += M
-            if kind == INDEX_GII:
-                values[d - start] = (lo / hi) if (lo > 0.0 and hi > 0.0) else 0.0
-            else:
-                values[d - start] = lo
-    return r_evals.sum(), r_nu.sum(), r_nn.sum(), r_ok.sum()
+    G, Gs, Tx, A, dg, of, W = _scratch(ctx)
+    p = np.empty(template.shape[0])
+    sjv = np.empty(max(ctx[6].shape[0], 1))
+    stk = np.empty(STACK)
+    slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
+    xv = np.empty(poses.shape[1])
+    evals = 0
+    nu = 0
+    nn = 0
+    ok = 0
+    for d in range(d0, d1):
+        if not decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk):
+            values[d - start] = np.nan
+            continue
+        ok += 1
+        lo = math.inf
+        hi = -math.inf
+        for xi in range(M):
+            for q in range(xv.shape[0]):
+                xv[q] = poses[xi, q]
+            a, b, code = pair_a(mk, p, sjv, xv, ip, fp, T, st, G, Gs, Tx, A, dg, of)
+            if code == 1:
+                nu += 1
+            elif code == 2:
+                nn += 1
+            if a < lo:
+                lo = a
+            if b > hi:
+                hi = b
+        evals += M
+        if kind == INDEX_GII:
+            values[d - start] = (lo / hi) if (lo > 0.0 and hi > 0.0) else 0.0
+        else:
+            values[d - start] = lo
+    return evals, nu, nn, ok
 
 
-_LOOPS = {"ws_search": _ws_search, "design_sweep": _design_sweep, "init_alive": _init_alive, "exhaustive": _exhaustive}
+# -- running the compiled tasks on threads ------------------------------------------------------
+#
+# The loops are driven from Python: each task is one call of a compiled function that releases
+# the GIL (nogil), run on a pool of threads. Numba's parallel loops (prange) were the first
+# design; their compile passes cost time superlinear in the size of the loop body (the
+# parfor passes deep-copy and copy-propagate its IR, and LLVM re-optimizes every linked
+# helper once per loop and once more for the gufunc): 2.5 minutes for the first run on a
+# machine. Tasks are a few milliseconds each, so the dispatch (≈ 10 µs) does not show.
+
+_FUNCS = {"ws_piece": _ws_piece, "sweep_chunk": _sweep_chunk, "alive_chunk": _alive_chunk,
+          "exhaustive_chunk": _exhaustive_chunk}
 _COMPILED: dict[tuple[str, object], object] = {}
 _ARGS = {
-    "ws_search": lambda ctx: (_KERNEL, types.int64, ctx, types.float64, types.int64, types.boolean, types.int64,
-                              types.int64, types.int64, types.float64, types.int64, types.float64, types.float64,
-                              types.int64),
-    "design_sweep": lambda ctx: (_KERNEL, types.int64, types.int64, ctx, types.float32[::1], types.float32[::1],
-                                 types.uint8[::1], types.int64, types.int64, types.float64, types.int64, types.int64),
-    "init_alive": lambda ctx: (types.int64, types.int64, ctx, types.uint8[::1], types.int64),
-    "exhaustive": lambda ctx: (_KERNEL, types.int64, types.int64, ctx, types.float64[::1]),
+    "ws_piece": lambda ctx: (_KERNEL, ctx, types.float64[::1], types.float64[::1], types.int64, types.int64,
+                             types.float64, types.float64, types.boolean),
+    "sweep_chunk": lambda ctx: (_KERNEL, types.int64, types.int64, ctx, types.float32[::1], types.float32[::1],
+                                types.uint8[::1], types.int64, types.int64, types.float64, types.int64, types.int64),
+    "alive_chunk": lambda ctx: (types.int64, types.int64, ctx, types.uint8[::1], types.int64),
+    "exhaustive_chunk": lambda ctx: (_KERNEL, types.int64, types.int64, types.int64, ctx, types.float64[::1]),
 }
+_POOL: ThreadPoolExecutor | None = None
+_POOL_LOCK = threading.Lock()
 
 
-def _loop(name: str, ctx: tuple):
-    """The compiled loop ``name`` for ctx's array types (loaded from the disk cache when it can be).
+def _compiled(name: str, ctx: tuple):
+    """The compiled task ``name`` for ctx's array types (loaded from the disk cache when it can be).
 
     The cache is stamped with the engine's source files (:func:`isocull._cache.engine_sources`),
-    so an edit to any module the loops compile in (``_svd``, ``expressions``, …) recompiles them.
+    so an edit to any module the tasks compile in (``_svd``, ``expressions``, …) recompiles them.
     """
     ct = typeof(ctx)
     key = (name, ct)
     fn = _COMPILED.get(key)
     if fn is None:
-        fn = njit(parallel=True, error_model="numpy")(_LOOPS[name])
-        _cache.enable(fn, _cache.engine_sources())
+        fn = _FUNCS[name]
         fn.compile(_ARGS[name](ct))
         fn.disable_compile()  # a robot kernel passed in converts to the function-pointer type
         _COMPILED[key] = fn
     return fn
 
 
+def _threads() -> int:
+    """How many threads the engine uses: Numba's thread count (``numba.set_num_threads``, NUMBA_NUM_THREADS)."""
+    return max(1, numba.get_num_threads())
+
+
+def _run_tasks(fn, arglist: list[tuple]) -> list:
+    """[fn(*args) for args in arglist], on up to :func:`_threads` threads (results in order)."""
+    k = min(_threads(), len(arglist))
+    if k <= 1:
+        return [fn(*a) for a in arglist]
+    global _POOL
+    with _POOL_LOCK:
+        if _POOL is None or _POOL._max_workers < k - 1:
+            _POOL = ThreadPoolExecutor(max_workers=max(k - 1, numba.config.NUMBA_NUM_THREADS - 1),
+                                       thread_name_prefix="isocull")
+        pool = _POOL
+    out: list = [None] * len(arglist)
+    it = iter(range(len(arglist)))
+    lock = threading.Lock()
+
+    def worker():
+        while True:
+            with lock:
+                i = next(it, None)
+            if i is None:
+                return
+            out[i] = fn(*arglist[i])
+
+    futures = [pool.submit(worker) for _ in range(k - 1)]
+    worker()
+    for f in futures:
+        f.result()
+    return out
+
+
+def _ranges(start: int, end: int, nchunk: int) -> list[tuple[int, int]]:
+    per = (end - start + nchunk - 1) // nchunk
+    return [(start + c * per, min(end, start + (c + 1) * per)) for c in range(nchunk) if start + c * per < end]
+
+
+def _early_value(kind, lo, hi):
+    """The truncation test's value of a partial search: min σ_min / max σ_max so far (GII), else lo."""
+    if kind != INDEX_GII:
+        return lo
+    if hi > 0.0:
+        return ratio_bound.py_func(lo, hi)
+    return 0.0 if lo <= 0.0 else math.inf
+
+
+# A workspace search proceeds in rounds of 1, 2, 4, … blocks (at most this many): one block
+# first, as a candidate worse than the incumbent usually shows it in the first block (§5.5),
+# then larger rounds so that a complete search of millions of poses costs a few dozen rounds.
+_ROUND_BLOCKS = 64
+_MIN_PIECE = 256  # poses: below this a block is not split between threads
+
+
 class Kernels:
-    """The engine loops bound to one robot matrix kernel (the first argument of each call)."""
+    """The engine loops bound to one robot matrix kernel."""
 
     def __init__(self, matrix_kernel):
         self.matrix_kernel = matrix_kernel
@@ -692,17 +686,91 @@ class Kernels:
         """Search positions [first, last) of design d, continuing from ``extremes`` = (lo, i_lo, far, hi, i_hi).
 
         Returns (lo, i_lo, far, hi, i_hi, evals, n_unreach, n_nonfinite, complete).
+
+        Poses are visited in the workspace's search order (:attr:`Workspace.order`: the boundary
+        first, coarse to fine), in blocks of ``block`` positions; with ``early`` the search stops
+        after the first block that proves the design no better than the incumbent (ŝ, inc):
+        §5.5's truncated search. The extremes are still broken by the smallest pose index, as a
+        search in index order would; they are minima of total orders ((v0, far, pose) and
+        (−v1, pose)), so searches of disjoint ranges combine exactly (:mod:`isocull.distributed`
+        splits a search by pose ranges). Blocks are evaluated in rounds (:data:`_ROUND_BLOCKS`)
+        on threads; a round's blocks after the stopping one are computed but neither counted
+        nor used, so results and evaluation counts do not depend on the thread count.
         """
-        return _loop("ws_search", ctx)(self.matrix_kernel, d, ctx, s_hat, inc, early, block, first, last, *extremes)
+        fn = _compiled("ws_piece", ctx)
+        M = ctx[5].shape[0]
+        ip = ctx[10]
+        kind = int(ip[I_INDEX])
+        cert = bool(_certificates.py_func(ip))
+        p0 = np.empty(ctx[4].shape[0])
+        sjv0 = np.empty(max(ctx[6].shape[0], 1))
+        decode(d, ctx, p0, sjv0, np.empty(STACK))
+        start, last = max(first, 0), min(last, M)
+        block = max(1, int(block))
+        ext = tuple(extremes)
+        evals = nu = nn = 0
+        rb = 1
+        nthreads = _threads()
+        mk = self.matrix_kernel
+        while start < last:
+            blocks = [(a, min(last, a + block)) for a in range(start, min(last, start + rb * block), block)]
+            pieces = []  # (block number, args)
+            for j, (a, b) in enumerate(blocks):
+                parts = 1 if len(blocks) >= nthreads else max(1, min(nthreads, (b - a) // _MIN_PIECE))
+                for a2, b2 in _ranges(a, b, parts):
+                    pieces.append((j, (mk, ctx, p0, sjv0, a2, b2, ext[0], ext[3], cert)))
+            recs = _run_tasks(fn, [args for _j, args in pieces])
+            stop = False
+            for j, (a, b) in enumerate(blocks):
+                for (jj, _args), r in zip(pieces, recs):
+                    if jj == j:
+                        ext = _merge_extremes(ext, r)
+                        nu += r[5]
+                        nn += r[6]
+                evals += b - a
+                start = b
+                if early and start < last and worse.py_func(_early_value(kind, ext[0], ext[3]), d, s_hat, inc):
+                    stop = True
+                    break
+            if stop:
+                return (*ext, evals, nu, nn, False)
+            rb = min(2 * rb, _ROUND_BLOCKS)
+        return (*ext, evals, nu, nn, True)
 
     def design_sweep(self, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc, base=0):
-        return _loop("design_sweep", ctx)(self.matrix_kernel, start, end, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
+        """Update the bounds of live designs in [start, end) at poses xa, xb (xb < 0: none), cull.
+
+        The state arrays hold designs [base, base + len): design d is entry d − base (a shard).
+        Returns (present, culled, evals, best_bound, best_index, n_unreach, n_nonfinite).
+        """
+        fn = _compiled("sweep_chunk", ctx)
+        nchunk = 64 if end - start > 4096 else 1
+        recs = _run_tasks(fn, [(self.matrix_kernel, a, b, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
+                               for a, b in _ranges(start, end, nchunk)])
+        best, bidx = -math.inf, -1
+        for r in recs:
+            if r[6] >= 0 and (r[5] > best or (r[5] == best and r[6] < bidx)):
+                best, bidx = r[5], r[6]
+        return (sum(r[0] for r in recs), sum(r[1] for r in recs), sum(r[2] for r in recs), best, bidx,
+                sum(r[3] for r in recs), sum(r[4] for r in recs))
 
     def init_alive(self, start, end, ctx, alive, base=0):
-        return _loop("init_alive", ctx)(start, end, ctx, alive, base)
+        """Mark feasible designs (constraints hold) in [start, end): (count, first feasible index)."""
+        fn = _compiled("alive_chunk", ctx)
+        nchunk = 64 if end - start > 4096 else 1
+        recs = _run_tasks(fn, [(a, b, ctx, alive, base) for a, b in _ranges(start, end, nchunk)])
+        first = next((r[1] for r in recs if r[1] >= 0), -1)
+        return sum(r[0] for r in recs), first
 
     def exhaustive(self, start, end, ctx, values):
-        return _loop("exhaustive", ctx)(self.matrix_kernel, start, end, ctx, values)
+        """Exact index of every design in [start, end) into values (NaN if infeasible).
+
+        Returns (evals, n_unreach, n_nonfinite, feasible count).
+        """
+        fn = _compiled("exhaustive_chunk", ctx)
+        nchunk = 64 if end - start > 64 else 1
+        recs = _run_tasks(fn, [(self.matrix_kernel, a, b, start, ctx, values) for a, b in _ranges(start, end, nchunk)])
+        return tuple(sum(r[i] for r in recs) for i in range(4))
 
 
 def build_kernels(matrix_kernel) -> Kernels:
@@ -715,3 +783,19 @@ def stamp_kernel(matrix_kernel) -> None:
     """Cache a robot kernel stamped with its own module file and the engine's and robots' sources (before its first use)."""
     py_file = getattr(matrix_kernel.py_func.__code__, "co_filename", None)
     _cache.enable(matrix_kernel, [*_cache.robot_sources(), *([py_file] if py_file else [])])
+
+
+def _stamp_callees() -> None:
+    """Stamp this module's compiled helpers with the engine's sources (see :mod:`isocull._cache`).
+
+    Numba would otherwise key their cache on this file alone, and a helper that inlines code
+    from ``_svd`` or ``expressions`` could be loaded stale after an edit there.
+    """
+    from numba.core.registry import CPUDispatcher
+
+    for obj in list(globals().values()):
+        if isinstance(obj, CPUDispatcher) and obj.targetoptions.get("cache"):
+            _cache.enable(obj, _cache.engine_sources())
+
+
+_stamp_callees()
