@@ -238,7 +238,7 @@ def sv_general(G, m, n, A, diag, off) -> tuple[float, float]:
         for j in range(k):
             A[i, j] *= inv
     _tridiagonalize(A, k, diag, off)
-    lo = 0.0
+    lo = 1.0
     hi = 0.0
     for i in range(k):
         r = 0.0
@@ -247,7 +247,12 @@ def sv_general(G, m, n, A, diag, off) -> tuple[float, float]:
         if i < k - 1:
             r += abs(off[i])
         hi = max(hi, diag[i] + r)
+        lo = min(lo, diag[i] - r)
     hi = min(hi, 1.0) * (1.0 + 1e-12) + 1e-300  # trace(A) = 1 bounds λ_max too
+    # the lower iterate starts at the Gershgorin bound, not at 0: started far below a cluster of
+    # eigenvalues, the first step loses the cluster's spread to cancellation and overshoots
+    # λ_min (relative 1e-8 for one singular value split from five by 1e-10…1e-5)
+    lo = max(lo, 0.0) * (1.0 - 1e-12)
     lmin, lmax, conv = _laguerre_both(diag, off, k, lo, hi)
     if not conv:
         # safeguard (not expected): bisection on the Sturm count
@@ -455,9 +460,24 @@ def shifted_pd(A, k, s, upper, W):
     return True
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
 def batch_extreme_sv(Gs, out_min, out_max):
-    """σ_min, σ_max of each (m, n) matrix of Gs (B, m, n), in parallel; NaN/inf → (0, inf)."""
+    """σ_min, σ_max of each (m, n) matrix of Gs (B, m, n), in parallel; NaN/inf → (0, inf).
+
+    6 × 6 batches (the spatial robots' matrices) go to :func:`isocull._svd_lanes.batch_extreme_sv6`,
+    which evaluates eight matrices at once in SIMD lanes (same algorithm and accuracy); every
+    other shape to :func:`batch_extreme_sv_scalar`. The culling engine evaluates one pair at a
+    time with :func:`extreme_sv` and does not use either.
+    """
+    if Gs.ndim == 3 and Gs.shape[1:] == (6, 6) and Gs.dtype == np.float64 and Gs.flags.c_contiguous:
+        from isocull._svd_lanes import batch_extreme_sv6
+
+        return batch_extreme_sv6(Gs, out_min, out_max)
+    return batch_extreme_sv_scalar(Gs, out_min, out_max)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def batch_extreme_sv_scalar(Gs, out_min, out_max):
+    """σ_min, σ_max of each (m, n) matrix of Gs (B, m, n), one matrix at a time, in parallel; NaN/inf → (0, inf)."""
     B, m, n = Gs.shape
     nchunk = max(1, min(B, 256))
     per = (B + nchunk - 1) // nchunk

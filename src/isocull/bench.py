@@ -18,7 +18,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from isocull._svd import batch_extreme_sv
+from isocull._svd import batch_extreme_sv, batch_extreme_sv_scalar
 from isocull.cull import CullingSolver
 from isocull.reproduce import study_path
 from isocull.study import Problem, load_study
@@ -42,7 +42,9 @@ def bench_kernels(repeats: int = 30, scale: float = 1.0) -> list[dict[str, Any]]
 
     The shared 2-core machines here lose their second core to other tenants for seconds at
     a time, so the all-core rate is the best of many runs spread over several seconds, and
-    the one-core rate (numpy's batched SVD is single-threaded) is reported beside it.
+    the one-core rate (numpy's batched SVD is single-threaded) is reported beside it. For 6 × 6
+    the batch kernel is the SIMD-lane one (:mod:`isocull._svd_lanes`); ``scalar_*`` is the
+    one-matrix-at-a-time kernel the culling engine evaluates each pair with, in the same run.
     """
     rng = np.random.default_rng(0)
     rows = []
@@ -59,11 +61,24 @@ def bench_kernels(repeats: int = 30, scale: float = 1.0) -> list[dict[str, Any]]
             ours1 = _best_rate(lambda: batch_extreme_sv(G, smin, smax), B, max(2, repeats // 3))
         finally:
             numba.set_num_threads(threads)
+        scalar = scalar1 = None
+        if (m, n) == (6, 6):  # the lane kernel serves 6 × 6 batches; the engine's one-at-a-time kernel beside it
+            batch_extreme_sv_scalar(G[:10], smin[:10], smax[:10])
+            scalar = _best_rate(lambda: batch_extreme_sv_scalar(G, smin, smax), B, max(2, repeats // 3))
+            numba.set_num_threads(1)
+            try:
+                scalar1 = _best_rate(lambda: batch_extreme_sv_scalar(G, smin, smax), B, max(2, repeats // 3))
+            finally:
+                numba.set_num_threads(threads)
+            batch_extreme_sv(G, smin, smax)
         ref = np.linalg.svd(G, compute_uv=False)
         err = float(max(np.max(np.abs(smax / ref[:, 0] - 1)), np.median(np.abs(smin / ref[:, -1] - 1))))
         theirs = _best_rate(lambda: np.linalg.svd(G, compute_uv=False), B, max(2, repeats // 3))
         rows.append({"matrix": name, "isocull_per_s": ours, "numpy_per_s": theirs, "ratio": ours / theirs,
                      "isocull_per_s_1thread": ours1, "ratio_1thread": ours1 / theirs, "threads": threads,
+                     **({"scalar_kernel_per_s": scalar, "scalar_ratio": scalar / theirs,
+                         "scalar_kernel_per_s_1thread": scalar1, "scalar_ratio_1thread": scalar1 / theirs}
+                        if scalar else {}),
                      "max_rel_err_sigma_max_or_median_sigma_min": err})
     return rows
 

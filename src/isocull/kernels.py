@@ -2,22 +2,34 @@
 
 The unit of work is a pair: decode the design integer into its parameter vector,
 evaluate the robot's matrix kernel at the pose, scale it (:mod:`isocull.scaling`)
-and take the extreme singular values (:mod:`isocull._svd`). Three compiled loops use
-it, with no Python work per pair and no (N, m, n) arrays:
+and take the extreme singular values (:mod:`isocull._svd`). Three loops use it, with no
+Python work per pair and no (N, m, n) arrays:
 
-* :func:`ws_search` — one design, all poses (5.4)/(5.16), in parallel blocks, optionally
-  stopping after a block once the design is proven no better than the incumbent
-  (§5.5's truncated workspace search);
-* :func:`design_sweep` — all live designs of a range at one or two poses (5.6)/(5.11)
+* :meth:`Kernels.ws_search` / :meth:`Kernels.ws_range` — one design, all poses (5.4)/(5.16),
+  in blocks, optionally stopping after a block once the design is proven no better than the
+  incumbent (§5.5's truncated workspace search);
+* :meth:`Kernels.design_sweep` — all live designs of a range at one or two poses (5.6)/(5.11)
   and (5.18), culling (5.7)/(5.19) and choosing the next candidate (5.8)/(5.20);
-* :func:`exhaustive` — every design at every pose, the global search of Table 5.7.
+* :meth:`Kernels.exhaustive` — every design at every pose, the global search of Table 5.7.
 
-The loops are ordinary module-level functions compiled once per machine (Numba's on-disk
-cache): the robot's matrix kernel reaches them as a first-class function (a pointer of type
+Each loop is split into tasks (a range of designs or of poses), and each task is one call of
+an ordinary module-level compiled function that releases the GIL (:func:`_ws_piece`,
+:func:`_sweep_chunk`, :func:`_exhaustive_chunk`, :func:`_alive_chunk`), run on a pool of
+threads (:func:`_run_tasks`; as many as ``numba.get_num_threads()``). Tasks write disjoint
+slices and their records are combined in a fixed order, so results do not depend on the
+thread count or on timing. The task functions are compiled once per machine (Numba's
+on-disk cache, stamped with the engine's sources: :mod:`isocull._cache`) with a pipeline that
+removes the reference counting of inlined helpers (:mod:`isocull._pipeline`). The robot's
+matrix kernel reaches them as a first-class function (a pointer of type
 :data:`KERNEL_SIGNATURE`), not as code compiled into them, so one compiled engine serves every
 robot — a new robot costs only the compilation of its own kernel — and editing a kernel can
 never leave stale machine code inside the engine (Numba recompiles the kernel from its own
 file; the engine calls whatever the pointer holds).
+
+Why not Numba's parallel loops (``prange``), the first design: its parfor passes deep-copy
+and copy-propagate the loop body's IR at a cost superlinear in its size, and LLVM re-optimizes
+every linked helper once per loop and again for the generated gufunc — 150–170 s for the
+first run on a machine, against 35–55 s now, at the same speed per pair (benchmarks.md).
 
 Rules, applied identically by all three (so culling equals exhaustive search):
 
