@@ -108,6 +108,18 @@ def _sturm_below(diag, off, k, x):
     return count
 
 
+@njit(**_OPTS, inline="always")
+def recurrence_step(t, u, b2, p0, p1, d0, d1, e0, e1, q0, q1, f0, f1, g0, g1):
+    """One step i of the three-term recurrence of p(x) = det(T − xI) for a symmetric tridiagonal T.
+
+    (p, d, e) are p and its first two derivatives at x_l, (q, f, g) at x_h, each as the pair
+    (step i − 2, step i − 1); t = dᵢ − x_l, u = dᵢ − x_h, b2 = the squared off-diagonal element.
+    Returns the pairs shifted by one step.
+    """
+    return (p1, t * p1 - b2 * p0, d1, t * d1 - p1 - b2 * d0, e1, t * e1 - 2.0 * d1 - b2 * e0,
+            q1, u * q1 - b2 * q0, f1, u * f1 - q1 - b2 * f0, g1, u * g1 - 2.0 * f1 - b2 * g0)
+
+
 @njit(**_OPTS)
 def _laguerre_both(diag, off, k, lo, hi):
     """Both extreme eigenvalues of the tridiagonal (diag, off) by Laguerre's method.
@@ -142,24 +154,8 @@ def _laguerre_both(diag, off, k, lo, hi):
             b2 = off[i - 1] * off[i - 1]
             t = diag[i] - xl
             u = diag[i] - xh
-            p2 = t * p1 - b2 * p0
-            d2 = t * d1 - p1 - b2 * d0
-            e2 = t * e1 - 2.0 * d1 - b2 * e0
-            q2 = u * q1 - b2 * q0
-            f2 = u * f1 - q1 - b2 * f0
-            g2 = u * g1 - 2.0 * f1 - b2 * g0
-            p0 = p1
-            p1 = p2
-            d0 = d1
-            d1 = d2
-            e0 = e1
-            e1 = e2
-            q0 = q1
-            q1 = q2
-            f0 = f1
-            f1 = f2
-            g0 = g1
-            g1 = g2
+            p0, p1, d0, d1, e0, e1, q0, q1, f0, f1, g0, g1 = recurrence_step(
+                t, u, b2, p0, p1, d0, d1, e0, e1, q0, q1, f0, f1, g0, g1)
         if not dl:
             if p1 == 0.0:
                 dl = True

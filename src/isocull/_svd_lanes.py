@@ -40,7 +40,7 @@ import numpy as np
 from numba import njit, prange
 
 from isocull import _cache
-from isocull._svd import MAX_DIM, extreme_sv
+from isocull._svd import MAX_DIM, extreme_sv, recurrence_step
 
 __all__ = ["LANES", "MAX_STEPS", "batch_extreme_sv6"]
 
@@ -221,24 +221,8 @@ def _laguerre_step(ws):
             d = ws[(_R_D + i) * LANES + l]
             t = d - xl
             u = d - xh
-            p2 = t * p1 - b2 * p0
-            d2 = t * d1 - p1 - b2 * d0
-            e2 = t * e1 - 2.0 * d1 - b2 * e0
-            q2 = u * q1 - b2 * q0
-            f2 = u * f1 - q1 - b2 * f0
-            g2 = u * g1 - 2.0 * f1 - b2 * g0
-            p0 = p1
-            p1 = p2
-            d0 = d1
-            d1 = d2
-            e0 = e1
-            e1 = e2
-            q0 = q1
-            q1 = q2
-            f0 = f1
-            f1 = f2
-            g0 = g1
-            g1 = g2
+            p0, p1, d0, d1, e0, e1, q0, q1, f0, f1, g0, g1 = recurrence_step(
+                t, u, b2, p0, p1, d0, d1, e0, e1, q0, q1, f0, f1, g0, g1)
         ip = 1.0 / p1  # from below: G = p′/p < 0
         G = d1 * ip
         H = G * G - e1 * ip
