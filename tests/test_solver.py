@@ -147,3 +147,26 @@ def test_checkpoint_of_an_older_state_format_is_refused_clearly(tmp_path):
     np.savez(ck, **arrays)
     with pytest.raises(CheckpointError, match="another isocull version"):
         CullingSolver(problem, checkpoint=ck)
+
+
+
+@pytest.mark.parametrize("block", [7, 4096])
+def test_result_does_not_depend_on_the_thread_count(block):
+    """The engine's tasks run on threads; every count, loop and the optimum are the same on 1, 2 and 3.
+
+    Small blocks make the workspace searches run many rounds (truncated ones stop mid-round);
+    tests/test_stewart.py does the same for 6 × 6 problems with certificates.
+    """
+    import numba
+
+    old = numba.get_num_threads()
+    problem = Problem.from_study(_study(search={"chunk": 97, "block": block}))
+    try:
+        out = {}
+        for nt in (1, 2, min(3, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(nt)
+            out[nt] = CullingSolver(problem).run().to_dict(timings=False)
+    finally:
+        numba.set_num_threads(old)
+    assert out[1]["loops"] and out[1]["value"] > 0
+    assert all(v == out[1] for v in out.values())

@@ -235,3 +235,24 @@ def test_random_stewart_problems_reach_the_unreachable_rule():
         unreachable += r.unreachable > 0
         nonzero += r.value > 0
     assert unreachable >= 8 and nonzero >= 6
+
+
+def test_6x6_results_do_not_depend_on_the_thread_count():
+    """Certified 6 × 6 culling in blocks of 5 poses: the same result, loops and counts on 1, 2 and 3 threads."""
+    import numba
+
+    old = numba.get_num_threads()
+    studies = []
+    for seed in range(6):
+        st = _random_stewart_problem(seed)
+        st["search"].update(certificates=True, block=5, truncate=True)
+        studies.append(Problem.from_study(parse_study(st)))
+    try:
+        out = {}
+        for nt in (1, 2, min(3, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(nt)
+            out[nt] = [cull(p).to_dict(timings=False) for p in studies]
+    finally:
+        numba.set_num_threads(old)
+    assert sum(r["value"] > 0 for r in out[1]) >= 2
+    assert all(v == out[1] for v in out.values())
