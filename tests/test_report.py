@@ -21,7 +21,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from browser import chromium
+from browser import playwright_and_chromium
 
 from isocull.cli import main
 from isocull.reproduce import Reproduction, study_path
@@ -265,13 +265,7 @@ def test_browser_renders_the_report(pages, tmp_path):
     """In headless Chromium the report (opened from a file:// URL) logs no console error or page error, every
     image decodes (naturalWidth > 0), and the page's width fits the viewport; a screenshot is saved (and, with
     ISOCULL_SCREENSHOT set, copied to docs/figures/report-example.png)."""
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        pytest.skip("no playwright: pip install 'playwright>=1.40' (the isocull[browser] extra)")
-    exe = chromium()
-    if exe is None:
-        pytest.skip("no Chromium: install Debian's chromium package")
+    sync_playwright, exe = playwright_and_chromium()
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=exe, headless=True, args=["--no-sandbox"])
         try:

@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 import pytest
-from browser import chromium
+from browser import playwright_and_chromium
 
 from isocull.haptics import viewer
 from isocull.haptics.viewer import KinematicSimulation, ViewerServer, main_view, replay_html
@@ -255,13 +255,7 @@ def test_cli_live_falls_back_to_the_kinematic_stand_in(monkeypatch, capsys):
 
 @pytest.fixture(scope="module")
 def browser():
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        pytest.skip("no playwright: pip install 'playwright>=1.40' (the isocull[browser] extra)")
-    exe = chromium()
-    if exe is None:
-        pytest.skip("no Chromium: install Debian's chromium package")
+    sync_playwright, exe = playwright_and_chromium()
     with sync_playwright() as p:
         b = p.chromium.launch(executable_path=exe, headless=True,
                               args=["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox"])

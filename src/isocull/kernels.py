@@ -726,19 +726,17 @@ class Kernels:
         mk = self.matrix_kernel
         while start < last:
             blocks = [(a, min(last, a + block)) for a in range(start, min(last, start + rb * block), block)]
-            pieces = []  # (block number, args)
-            for j, (a, b) in enumerate(blocks):
-                parts = 1 if len(blocks) >= nthreads else max(1, min(nthreads, (b - a) // _MIN_PIECE))
-                for a2, b2 in _ranges(a, b, parts):
-                    pieces.append((j, (mk, ctx, p0, sjv0, a2, b2, ext[0], ext[3], cert)))
-            recs = _run_tasks(fn, [args for _j, args in pieces])
+            split = 1 if len(blocks) >= nthreads else nthreads  # one block: share it between the threads
+            parts = [_ranges(a, b, max(1, min(split, (b - a) // _MIN_PIECE))) for a, b in blocks]
+            recs = iter(_run_tasks(fn, [(mk, ctx, p0, sjv0, a2, b2, ext[0], ext[3], cert)
+                                        for part in parts for a2, b2 in part]))
             stop = False
-            for j, (a, b) in enumerate(blocks):
-                for (jj, _args), r in zip(pieces, recs):
-                    if jj == j:
-                        ext = _merge_extremes(ext, r)
-                        nu += r[5]
-                        nn += r[6]
+            for (a, b), part in zip(blocks, parts):
+                for _ in part:  # the records come back in task order: block by block
+                    r = next(recs)
+                    ext = _merge_extremes(ext, r)
+                    nu += r[5]
+                    nn += r[6]
                 evals += b - a
                 start = b
                 if early and start < last and worse.py_func(_early_value(kind, ext[0], ext[3]), d, s_hat, inc):
