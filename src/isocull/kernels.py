@@ -52,11 +52,14 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import numba
+from llvmlite import ir
 from numba import njit, typeof, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from isocull import _cache
 from isocull._pipeline import EnginePipeline
-from isocull._svd import CERT_MARGIN, MAX_DIM, extreme_sv, gram_into, rayleigh_lower, shifted_pd
+from isocull._svd import CERT_MARGIN, MAX_DIM, extreme_sv, gram_into, rayleigh_lower, shifted_pd, shifted_pd_both
 from isocull.expressions import STACK, run_program
 from isocull.orientation import rotation_into
 
@@ -286,45 +289,47 @@ def pair_a(mk, p, sjv, x, ip, fp, T, st, G, Gs, Tx, A, dg, of):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def certify_pose(H, m, n, lo, hi, A, W):
+def certify_pose(H, m, n, lo, hi, A, W, D1, D2):
     """True if pose's σ_min ≥ lo and σ_max ≤ hi are certain (workspace search, §5.5's extremes).
 
-    Cholesky of A − (lo² + ε)I and of (hi² − ε)I − A, A the Gram matrix of Ĝ; a pose that
-    passes cannot move the running extremes (the exact path would find σ_min ≥ lo and
-    σ_max ≤ hi, strict comparisons), so it needs no singular values.
+    A − (lo² + ε)I and (hi² − ε)I − A positive definite (two interleaved LDLᵀ factorizations,
+    :func:`isocull._svd.shifted_pd_both`), A the Gram matrix of Ĝ; a pose that passes cannot
+    move the running extremes (the exact path would find σ_min ≥ lo and σ_max ≤ hi, strict
+    comparisons), so it needs no singular values.
     """
     if not (hi > 0.0 and hi < math.inf and lo < math.inf):
         return False
     if m == 6 and n == 6:
-        return _certify_pose(H, 6, 6, lo, hi, A, W)
-    return _certify_pose(H, m, n, lo, hi, A, W)
+        return _certify_pose(H, 6, 6, lo, hi, A, W, D1, D2)
+    return _certify_pose(H, m, n, lo, hi, A, W, D1, D2)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _certify_pose(H, m, n, lo, hi, A, W):
+def _certify_pose(H, m, n, lo, hi, A, W, D1, D2):
     k, tr = gram_into(H, m, n, A)
     mg = CERT_MARGIN * tr
-    if lo > 0.0 and not shifted_pd(A, k, lo * lo * (1.0 + 1e-12) + mg, False, W):
-        return False
-    return shifted_pd(A, k, hi * hi * (1.0 - 1e-12) - mg, True, W)
+    shi = hi * hi * (1.0 - 1e-12) - mg
+    if lo > 0.0:
+        return shifted_pd_both(A, k, lo * lo * (1.0 + 1e-12) + mg, shi, W, D1, D2)
+    return shifted_pd(A, k, shi, True, W, D1)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def certify_cull(H, m, n, u, l, s_hat, A, W):
+def certify_cull(H, m, n, u, l, s_hat, A, W, D):
     """(culled, l'): is the design's bound at this pose certainly below ŝ (design sweep, 5.7)?
 
     l' = max(l, a σ_max lower bound from a Rayleigh quotient) is what the exact path's σ_max
-    cannot fall below; the design is culled if u/l' < ŝ, or if Cholesky shows
-    λ_min(A) < (ŝ l')², with margins covering the float32 bounds' outward rounding (2⁻²³) and
+    cannot fall below; the design is culled if u/l' < ŝ, or if an LDLᵀ factorization shows
+    λ_min(A) < (ŝ l')² (LDLᵀ pivots), with margins covering the float32 bounds' outward rounding (2⁻²³) and
     the exact path's own rounding, so a certified cull is one the exact path would make too.
     """
     if m == 6 and n == 6:
-        return _certify_cull(H, 6, 6, u, l, s_hat, A, W)
-    return _certify_cull(H, m, n, u, l, s_hat, A, W)
+        return _certify_cull(H, 6, 6, u, l, s_hat, A, W, D)
+    return _certify_cull(H, m, n, u, l, s_hat, A, W, D)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _certify_cull(H, m, n, u, l, s_hat, A, W):
+def _certify_cull(H, m, n, u, l, s_hat, A, W, D):
     k, tr = gram_into(H, m, n, A)
     mg = CERT_MARGIN * tr
     lam = rayleigh_lower(A, k) * (1.0 - 1e-9) - mg
@@ -337,7 +342,7 @@ def _certify_cull(H, m, n, u, l, s_hat, A, W):
         return True, l2
     thr = s_hat * np.float64(l2) * (1.0 - 1e-6)
     t = thr * thr - mg
-    if t > 0.0 and not shifted_pd(A, k, t, False, W):
+    if t > 0.0 and not shifted_pd(A, k, t, False, W, D):
         return True, l2
     return False, l2
 
@@ -372,6 +377,41 @@ def _scratch(ctx):
         np.empty((MAX_DIM, MAX_DIM)),
     )
 
+@intrinsic
+def prefetch_row(typingctx, arr, i):
+    """Hint that row i of a C-contiguous 2-D float64 array is read soon (``llvm.prefetch`` of its
+    first and last element: a pose row of 12 values spans two cache lines).
+
+    The workspace search visits poses in search order (:attr:`Workspace.order`: boundary
+    first, coarse to fine), which jumps across a pose array of hundreds of MB (Table 5.5:
+    5.7 M poses, 545 MB); each pose was a cache miss, ≈ 100 ns of a ≈ 400 ns certified pair.
+    Prefetching a few poses ahead hides it. No effect on results.
+    """
+    if not (isinstance(arr, types.Array) and arr.ndim == 2 and arr.layout == "C"):
+        return None
+
+    def codegen(context, builder, signature, args):
+        aty = signature.args[0]
+        ary = context.make_array(aty)(context, builder, args[0])
+        i8p = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]),
+                                            "llvm.prefetch.p0i8")
+        last = builder.sub(cgutils.unpack_tuple(builder, ary.shape, 2)[1], context.get_constant(types.intp, 1))
+        for col in (context.get_constant(types.intp, 0), last):
+            ptr = cgutils.get_item_pointer(context, builder, aty, ary, [args[1], col], wraparound=False,
+                                           boundscheck=False)
+            # read, keep in all cache levels (locality 3), data cache (1)
+            builder.call(fn, [builder.bitcast(ptr, i8p), ir.Constant(i32, 0), ir.Constant(i32, 3), ir.Constant(i32, 1)])
+        return context.get_dummy_value()
+
+    return types.void(arr, i), codegen
+
+
+#: How many poses ahead the workspace search prefetches (a pair takes 0.2–1 µs, a miss ≈ 0.1 µs).
+_PREFETCH = 4
+
+
 @njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
 def _ws_piece(mk, ctx, p0, sjv0, a, b, lo_b, hi_b, cert):
     """Search positions [a, b) of one design (p0, sjv0): its extremes and counts (one task).
@@ -395,11 +435,13 @@ def _ws_piece(mk, ctx, p0, sjv0, a, b, lo_b, hi_b, cert):
     nu = 0
     nn = 0
     for t in range(a, b):
+        if t + _PREFETCH < b:
+            prefetch_row(poses, order[t + _PREFETCH])
         xi = order[t]
         for q in range(xv.shape[0]):
             xv[q] = poses[xi, q]
         code, dist, H = scaled_matrix(mk, p, sjv, xv, ip, fp, T, st, G, Gs, Tx)
-        if code == 0 and cert and certify_pose(H, m, n, lo_b, hi_b, A, W):
+        if code == 0 and cert and certify_pose(H, m, n, lo_b, hi_b, A, W, dg, of):
             continue  # certainly not a new extreme
         smin = 0.0
         smax = 0.0
@@ -487,7 +529,7 @@ def _sweep_chunk(mk, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
             elif code == 2:
                 nn += 1
             if code == 0 and cert and s_hat > 0.0 and s_hat < math.inf:
-                cut, _l2 = certify_cull(H, m, n, u, l, s_hat, A, W)
+                cut, _l2 = certify_cull(H, m, n, u, l, s_hat, A, W, dg)
                 if cut:
                     dead = True
                     break
