@@ -237,9 +237,9 @@ def _reproduce(args, out: Console) -> int:
         for n in rep.notes:
             out.print(f"note: {n}")
     for p in plots:
-        out.print(f"wrote {p}")
+        out.print(f"wrote {p}", markup=False, highlight=False, soft_wrap=True)
     if args.markdown:
-        out.print(f"wrote {args.markdown}")
+        out.print(f"wrote {args.markdown}", markup=False, highlight=False, soft_wrap=True)
     return 0 if all(not r.unexplained for r in reps) else 1
 
 
@@ -309,7 +309,7 @@ def _coarse_fine(args, out: Console) -> int:
                   f"({100 * p['fine_share']:.0f} %), coupling/coarse {p['coupling_force_N']:.1f} N ({100 * p['coarse_share']:.0f} %), "
                   f"peak travel {p['peak_flotor_travel_mm']:.2f} mm")
     for p in report.get("plots", []):
-        out.print(f"wrote {p}")
+        out.print(f"wrote {p}", markup=False, highlight=False, soft_wrap=True)
     return 0 if ok else 1
 
 
