@@ -120,6 +120,17 @@ def test_examples_are_valid_studies(name):
     assert p.design.size > 0 and p.workspace.size > 0
 
 
+def test_bench_certificates_row():
+    """The certificates row of `bench` (issue 9): per-pair times of both loops with and without them."""
+    from isocull.bench import bench_certificates
+
+    r = bench_certificates(poses=4000, designs=4000, repeats=1)
+    assert r["study"] == "table-5.5" and r["threads"] == 1
+    for k in ("workspace_ns_per_pose", "sweep_ns_per_design"):
+        assert r[k]["certificates"] > 0 and r[k]["exact"] > 0
+        assert r[k]["ratio"] == pytest.approx(r[k]["exact"] / r[k]["certificates"])
+
+
 def test_bench_quick_json(capsys):
     """`bench --quick --json` has the documented keys and positive ratios."""
     assert main(["bench", "--quick", "--json"]) == 0

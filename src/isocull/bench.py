@@ -165,6 +165,50 @@ def bench_engine(repeats: int = 3, designs: int | None = None) -> dict[str, Any]
     return row
 
 
+def bench_certificates(study: str = "table-5.5", poses: int = 300_000, designs: int = 200_000,
+                       repeats: int = 4) -> dict[str, Any]:
+    """Certificates against exact evaluation, per pair, in the engine's two loops (issue 9, item 4).
+
+    ``workspace``: one design of the study (index N // 3) searched over its first ``poses`` poses
+    (``Kernels.ws_range``), ns per pose with and without certificates. ``sweep``: ``designs``
+    designs at the middle pose, every one of them alive, against a threshold ŝ = 0.3 (most
+    culled: what a certificate can save) and with no incumbent (the exact path), ns per design.
+    One thread, best of ``repeats``, the two variants alternated.
+    """
+    import math
+
+    row: dict[str, Any] = {"study": study, "threads": 1, "poses": poses, "designs": designs}
+    pr = {c: Problem.from_study(_study(study if c else f"{study}:certificates=false")) for c in (True, False)}
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        ws = {True: math.inf, False: math.inf}
+        sw = {True: math.inf, False: math.inf}
+        n = min(designs, pr[True].design.size)
+        ub = np.empty(n, dtype=np.float32)
+        lb = np.empty(n, dtype=np.float32)
+        alive = np.empty(n, dtype=np.uint8)
+        for _ in range(repeats):
+            for c, p in pr.items():
+                k, ctx = p.kernels, p.ctx
+                M = ctx[5].shape[0]
+                last = min(poses, M)
+                t0 = time.perf_counter()
+                k.ws_range(p.design.size // 3, ctx, 0, last, 4096)
+                ws[c] = min(ws[c], (time.perf_counter() - t0) / last * 1e9)
+                k.init_alive(0, n, ctx, alive)
+                ub[:] = np.inf
+                lb[:] = 0.0
+                t0 = time.perf_counter()
+                k.design_sweep(0, n, ctx, ub, lb, alive, M // 2, -1, 0.3, -1)
+                sw[c] = min(sw[c], (time.perf_counter() - t0) / n * 1e9)
+    finally:
+        numba.set_num_threads(threads)
+    row["workspace_ns_per_pose"] = {"certificates": ws[True], "exact": ws[False], "ratio": ws[False] / ws[True]}
+    row["sweep_ns_per_design"] = {"certificates": sw[True], "exact": sw[False], "ratio": sw[False] / sw[True]}
+    return row
+
+
 def bench_startup(study: str = "table-4.1-row1", repeats: int = 2) -> dict[str, Any]:
     """Wall seconds of ``python -m isocull run STUDY --json`` in fresh processes (issue 9: ≤ 3 s).
 
@@ -229,6 +273,7 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         "kernels": bench_kernels(repeats=2 if quick else 30, scale=0.05 if quick else 1.0),
         "studies": bench_studies(("table-4.1-row1", "fig-5.2") if quick else STUDIES),
         "engine": bench_engine(repeats=1 if quick else 3, designs=20_000 if quick else None),
+        **({} if quick else {"certificates": bench_certificates()}),
         "startup": bench_startup(repeats=1 if quick else 2),
         "haptics": bench_haptics(seconds=0.5 if quick else 3.0, n_steps=2000 if quick else 20000),
         "distributed": _bench_distributed(quick),
