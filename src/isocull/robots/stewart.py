@@ -67,69 +67,83 @@ _HEX_SIDE = (-1.0, 1.0, -1.0, 1.0, -1.0, 1.0)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _points(p, i, cb, sb, cp, sp):
-    """(base point bx, by; platform point px, py) of leg i; cb, sb = cos, sin η1; cp, sp of η2."""
-    l1, l4, l5, l6, l7, l8 = p[0], p[1], p[2], p[3], p[4], p[5]
-    k = i // 2
-    side = 1.0 if i % 2 == 0 else -1.0
-    # base pair k: direction φ = 0, +η1, −η1 from −j; centre r(sin φ, −cos φ); tangent (cos φ, sin φ)
-    c = 1.0 if k == 0 else cb
-    sn = 0.0 if k == 0 else (sb if k == 1 else -sb)
-    r = l6 if k == 0 else l7
-    bx = r * sn + side * l1 * c
-    by = -r * c + side * l1 * sn
-    if p[8] != 0.0:
-        j = k
-        pside = side
-        turn = 1.0
-    else:
-        j = _HEX_PAIR[i]
-        pside = _HEX_SIDE[i]
-        turn = -1.0
-    c = 1.0 if j == 0 else cp
-    sn = 0.0 if j == 0 else (sp if j == 1 else -sp)
-    r = l4 if j == 0 else l5
-    px = turn * (r * sn + pside * l8 * c)
-    py = turn * (-r * c + pside * l8 * sn)
-    return bx, by, px, py
+def _leg(out, i, x, bx, by, px, py, qmin, qmax, viol):
+    """Row i of J (A.77) for the leg from base point (bx, by, 0) to platform point (px, py, 0);
+    returns the running leg-length violation. x[6:12]: the first two columns of C (pose_extra)."""
+    # a = C o'_i (platform point in base orientation; o'_i has no k component), d = q_p − q_i
+    a0 = x[6] * px + x[7] * py
+    a1 = x[8] * px + x[9] * py
+    a2 = x[10] * px + x[11] * py
+    d0 = x[0] - bx
+    d1 = x[1] - by
+    d2 = x[2]
+    g0 = d0 + a0
+    g1 = d1 + a1
+    g2 = d2 + a2
+    q = math.sqrt(g0 * g0 + g1 * g1 + g2 * g2)  # (A.76)
+    if q < qmin:
+        viol = max(viol, qmin - q)
+    elif q > qmax:
+        viol = max(viol, q - qmax)
+    inv = 1.0 / q
+    out[i, 0] = g0 * inv
+    out[i, 1] = g1 * inv
+    out[i, 2] = g2 * inv
+    # −(d × a) / q  (A.77)
+    out[i, 3] = -(d1 * a2 - d2 * a1) * inv
+    out[i, 4] = -(d2 * a0 - d0 * a2) * inv
+    out[i, 5] = -(d0 * a1 - d1 * a0) * inv
+    return viol
 
 
 @njit(cache=True, error_model="numpy")
 def _jacobian(p, x, out):
-    # x[6:12]: the first two columns of C, precomputed per pose (pose_extra)
-    c00, c01, c10, c11, c20, c21 = x[6], x[7], x[8], x[9], x[10], x[11]
+    """J of (A.77) at pose x into out[:6, :6]; returns the largest leg-length violation (0: reachable).
+
+    Straight-line code, one :func:`_leg` per leg (the loop over legs with its per-leg branches
+    cost 20 % more), and cos/sin of η2 reused when η2 = η1 (§5.4's similar platform); the
+    arithmetic is that of :func:`stewart_geometry`'s points, operation for operation.
+    """
+    l1, l4, l5, l6, l7, l8 = p[0], p[1], p[2], p[3], p[4], p[5]
     cb = math.cos(p[6])
     sb = math.sin(p[6])
-    cp = math.cos(p[7])
-    sp = math.sin(p[7])
+    if p[7] == p[6]:
+        cp = cb
+        sp = sb
+    else:
+        cp = math.cos(p[7])
+        sp = math.sin(p[7])
     qmin = p[9]
     qmax = p[10]
+    # base pair k: direction φ = 0, +η1, −η1 from −j; centre r(sin φ, −cos φ), half-offset l1(cos φ, sin φ)
+    b0x, b0y = l6 * 0.0, -l6 * 1.0
+    b1x, b1y = l7 * sb, -l7 * cb
+    b2x, b2y = l7 * -sb, -l7 * cb
+    t0x, t0y = l1 * 1.0, l1 * 0.0
+    t1x, t1y = l1 * cb, l1 * sb
+    t2x, t2y = l1 * cb, l1 * -sb
+    # platform pair j: the same with l4 (j = 0), l5, η2 and half-offset l8
+    q0x, q0y = l4 * 0.0, -l4 * 1.0
+    q1x, q1y = l5 * sp, -l5 * cp
+    q2x, q2y = l5 * -sp, -l5 * cp
+    u0x, u0y = l8 * 1.0, l8 * 0.0
+    u1x, u1y = l8 * cp, l8 * sp
+    u2x, u2y = l8 * cp, l8 * -sp
     viol = 0.0
-    for i in range(6):
-        bx, by, px, py = _points(p, i, cb, sb, cp, sp)
-        # a = C o'_i (platform point in base orientation; o'_i has no k component), d = q_p − q_i
-        a0 = c00 * px + c01 * py
-        a1 = c10 * px + c11 * py
-        a2 = c20 * px + c21 * py
-        d0 = x[0] - bx
-        d1 = x[1] - by
-        d2 = x[2]
-        g0 = d0 + a0
-        g1 = d1 + a1
-        g2 = d2 + a2
-        q = math.sqrt(g0 * g0 + g1 * g1 + g2 * g2)  # (A.76)
-        if q < qmin:
-            viol = max(viol, qmin - q)
-        elif q > qmax:
-            viol = max(viol, q - qmax)
-        inv = 1.0 / q
-        out[i, 0] = g0 * inv
-        out[i, 1] = g1 * inv
-        out[i, 2] = g2 * inv
-        # −(d × a) / q  (A.77)
-        out[i, 3] = -(d1 * a2 - d2 * a1) * inv
-        out[i, 4] = -(d2 * a0 - d0 * a2) * inv
-        out[i, 5] = -(d0 * a1 - d1 * a0) * inv
+    if p[8] != 0.0:  # paired: base pair k's legs to platform pair k, same side
+        viol = _leg(out, 0, x, b0x + t0x, b0y + t0y, q0x + u0x, q0y + u0y, qmin, qmax, viol)
+        viol = _leg(out, 1, x, b0x - t0x, b0y - t0y, q0x - u0x, q0y - u0y, qmin, qmax, viol)
+        viol = _leg(out, 2, x, b1x + t1x, b1y + t1y, q1x + u1x, q1y + u1y, qmin, qmax, viol)
+        viol = _leg(out, 3, x, b1x - t1x, b1y - t1y, q1x - u1x, q1y - u1y, qmin, qmax, viol)
+        viol = _leg(out, 4, x, b2x + t2x, b2y + t2y, q2x + u2x, q2y + u2y, qmin, qmax, viol)
+        viol = _leg(out, 5, x, b2x - t2x, b2y - t2y, q2x - u2x, q2y - u2y, qmin, qmax, viol)
+    else:  # hexapod: the platform turned by 180°, leg i to (_HEX_PAIR[i], _HEX_SIDE[i])
+        viol = _leg(out, 0, x, b0x + t0x, b0y + t0y, -(q2x - u2x), -(q2y - u2y), qmin, qmax, viol)
+        viol = _leg(out, 1, x, b0x - t0x, b0y - t0y, -(q1x + u1x), -(q1y + u1y), qmin, qmax, viol)
+        viol = _leg(out, 2, x, b1x + t1x, b1y + t1y, -(q0x - u0x), -(q0y - u0y), qmin, qmax, viol)
+        viol = _leg(out, 3, x, b1x - t1x, b1y - t1y, -(q2x + u2x), -(q2y + u2y), qmin, qmax, viol)
+        viol = _leg(out, 4, x, b2x + t2x, b2y + t2y, -(q1x - u1x), -(q1y - u1y), qmin, qmax, viol)
+        viol = _leg(out, 5, x, b2x - t2x, b2y - t2y, -(q0x + u0x), -(q0y + u0y), qmin, qmax, viol)
     return viol
 
 
