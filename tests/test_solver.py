@@ -170,3 +170,23 @@ def test_result_does_not_depend_on_the_thread_count(block):
         numba.set_num_threads(old)
     assert out[1]["loops"] and out[1]["value"] > 0
     assert all(v == out[1] for v in out.values())
+
+
+def test_prefetch_hint_compiles_for_any_layout_and_changes_nothing():
+    """isocull.kernels.prefetch_row (the workspace search's pose prefetch) on C-contiguous and strided arrays."""
+    from numba import njit
+
+    from isocull.kernels import prefetch_row
+
+    @njit
+    def touch(a):
+        s = 0.0
+        for i in range(a.shape[0]):
+            prefetch_row(a, min(i + 4, a.shape[0] - 1))
+            s += a[i, 0]
+        return s
+
+    a = np.arange(60.0).reshape(10, 6)
+    before = a.copy()
+    assert touch(a) == a[:, 0].sum() and touch(a[:, ::2]) == a[:, 0].sum() and touch(a.T.copy()[:1]) == 0.0
+    assert np.array_equal(a, before)

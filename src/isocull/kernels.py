@@ -379,19 +379,22 @@ def _scratch(ctx):
 
 @intrinsic
 def prefetch_row(typingctx, arr, i):
-    """Hint that row i of a C-contiguous 2-D float64 array is read soon (``llvm.prefetch`` of its
-    first and last element: a pose row of 12 values spans two cache lines).
+    """Hint that row i of a 2-D float64 array is read soon (``llvm.prefetch`` of its first and
+    last element: a pose row of 12 values spans two cache lines; C-contiguous arrays only, no hint
+    for other layouts). A prefetch never faults and does not change any value.
 
     The workspace search visits poses in search order (:attr:`Workspace.order`: boundary
     first, coarse to fine), which jumps across a pose array of hundreds of MB (Table 5.5:
     5.7 M poses, 545 MB); each pose was a cache miss, ≈ 100 ns of a ≈ 400 ns certified pair.
     Prefetching a few poses ahead hides it. No effect on results.
     """
-    if not (isinstance(arr, types.Array) and arr.ndim == 2 and arr.layout == "C"):
+    if not (isinstance(arr, types.Array) and arr.ndim == 2):
         return None
 
     def codegen(context, builder, signature, args):
         aty = signature.args[0]
+        if aty.layout != "C":  # a strided view: no hint (the poses are C-contiguous in every study)
+            return context.get_dummy_value()
         ary = context.make_array(aty)(context, builder, args[0])
         i8p = ir.IntType(8).as_pointer()
         i32 = ir.IntType(32)
