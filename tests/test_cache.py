@@ -39,3 +39,20 @@ def test_engine_stamp_covers_the_compiled_modules_and_not_the_rest():
     assert {"kernels.py", "_svd.py", "expressions.py", "orientation.py"} <= names
     assert all(p.exists() for p in _cache.robot_sources())
     assert "stewart.py" in {p.name for p in _cache.robot_sources()} and "cli.py" not in names
+
+
+def test_every_cached_engine_function_is_stamped_with_the_engine_sources():
+    """The engine's tasks inline code from _svd, expressions and orientation: each of its cached
+    dispatchers must carry the stamped cache (an edit to any engine file recompiles it), not Numba's
+    default one keyed on kernels.py alone."""
+    from numba.core.caching import FunctionCache
+    from numba.core.registry import CPUDispatcher
+
+    import isocull.kernels as K
+
+    cached = [o for o in vars(K).values() if isinstance(o, CPUDispatcher) and isinstance(o._cache, FunctionCache)]
+    assert {"_ws_piece", "_sweep_chunk", "_alive_chunk", "_exhaustive_chunk"} <= {o.py_func.__name__ for o in cached}
+    want = _cache.digest(_cache.engine_sources())
+    for o in cached:
+        assert isinstance(o._cache, _cache._Cache), o.py_func.__name__
+        assert _cache._DIGESTS[o.py_func] == want, o.py_func.__name__

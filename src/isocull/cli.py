@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 import sys
+import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -245,17 +246,24 @@ def _reproduce(args, out: Console) -> int:
 
 def _demo(args, out: Console) -> int:
     from isocull.cull import cull, exhaustive
+    from isocull.kernels import ALL_TASKS, precompile
     from isocull.reproduce import study_path
     from isocull.study import Problem, load_study
 
     problem = Problem.from_study(load_study(study_path("table-4.1-row1")))
+    t0 = time.perf_counter()
+    precompile(ALL_TASKS, problem.ctx)  # both searches' tasks at once: in parallel where not cached yet
+    engine_s = time.perf_counter() - t0
     res = cull(problem)
     ex = exhaustive(problem)
     same = res.design_index == ex.design_index and res.value == ex.value
     if args.json:
-        print(json.dumps(json_safe({"culling": res.to_dict(), "exhaustive": ex.to_dict(), "identical": same})))
+        print(json.dumps(json_safe({"culling": res.to_dict(), "exhaustive": ex.to_dict(), "identical": same,
+                                    "engine_s": engine_s})))
         return 0 if same else 1
     out.print("[bold]Table 4.1, row 1[/]: planar RR arm, inertia GII, desired accelerations (1, 1); thesis: l1 = 7.9, l2 = 8.7, GII = 0.096")
+    out.print(f"engine: {'compiled' if engine_s > 2.0 else 'loaded'} in {engine_s:.1f} s"
+              + (" (once per machine; later runs load it from the disk cache)" if engine_s > 2.0 else " from the disk cache"))
     _print_result(out, res)
     out.print(f"exhaustive search: optimum {_fmt(ex.optimum)}, GII {ex.value:.6g}, {ex.evaluations:,} evaluations, {ex.wall_s:.2f} s")
     out.print(f"culling == exhaustive: {'yes' if same else 'NO'}; effort ratio {ex.evaluations / res.evaluations:.1f} : 1")

@@ -35,6 +35,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from isocull.errors import CheckpointError
+from isocull.kernels import CULLING_TASKS, precompile
 from isocull.result import LoopRow, Result, Status
 from isocull.study import Problem, Study
 
@@ -59,9 +60,11 @@ Callback = Callable[[Progress], bool | None]
 
 
 def _compile_time(problem: Problem) -> float:
-    """Trigger compilation with a tiny call; return the seconds it took (0 if cached)."""
+    """Compile (or load) the culling tasks (:func:`isocull.kernels.precompile`: those not cached yet in
+    parallel processes) and trigger each with a tiny call; return the seconds it took (≈ 0 if cached)."""
     k = problem.kernels
     t0 = time.perf_counter()
+    precompile(CULLING_TASKS, problem.ctx)
     alive = np.zeros(1, dtype=np.uint8)
     k.init_alive(0, 1, problem.ctx, alive)
     k.ws_search(0, problem.ctx, math.inf, -1, True, 1)  # stops after one pose: nothing beats ŝ = inf

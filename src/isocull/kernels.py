@@ -19,7 +19,8 @@ threads (:func:`_run_tasks`; as many as ``numba.get_num_threads()``). Tasks writ
 slices and their records are combined in a fixed order, so results do not depend on the
 thread count or on timing. The task functions are compiled once per machine (Numba's
 on-disk cache, stamped with the engine's sources: :mod:`isocull._cache`) with a pipeline that
-removes the reference counting of inlined helpers (:mod:`isocull._pipeline`). The robot's
+removes the reference counting of inlined helpers (:mod:`isocull._pipeline`); tasks not yet on
+disk are compiled side by side in child processes (:func:`precompile`). The robot's
 matrix kernel reaches them as a first-class function (a pointer of type
 :data:`KERNEL_SIGNATURE`), not as code compiled into them, so one compiled engine serves every
 robot — a new robot costs only the compilation of its own kernel — and editing a kernel can
@@ -672,6 +673,84 @@ def _compiled(name: str, ctx: tuple):
     return fn
 
 
+def _cached(name: str, sig) -> bool:
+    """True if task ``name`` for ``sig`` can be loaded from the disk cache (or is already compiled)."""
+    fn = _FUNCS[name]
+    if sig in fn.overloads:
+        return True
+    cache = getattr(fn, "_cache", None)
+    if not isinstance(cache, _cache._Cache):  # compiling in memory: nothing to share with other processes
+        return True
+    try:
+        return cache.load_overload(sig, fn.targetctx) is not None
+    except Exception:  # an unreadable entry: Numba recompiles it
+        return False
+
+
+#: The tasks a culling run uses, and with the exhaustive search (Table 5.7) every task.
+CULLING_TASKS = ("alive_chunk", "sweep_chunk", "ws_piece")
+ALL_TASKS = (*CULLING_TASKS, "exhaustive_chunk")
+# seconds each task's first compilation takes here (2 cores, 2026-12-17), for sharing them out
+_COMPILE_S = {"sweep_chunk": 21.0, "ws_piece": 11.0, "exhaustive_chunk": 10.0, "alive_chunk": 2.0}
+_CHILD_START_S = 8.0  # a child's interpreter start-up and its own compilation of the shared helpers
+
+
+def precompile(names: tuple[str, ...], ctx: tuple) -> None:
+    """Compile the tasks ``names`` for ctx, those missing from the disk cache in parallel processes.
+
+    Numba compiles one function at a time in a process (a global lock), and the first run on a
+    machine compiles three or four tasks one after the other (≈ 35–45 s). When two or more are
+    missing from the cache and there is more than one CPU, this process compiles the first
+    missing one while child processes (``python -c``, same interpreter and environment, so the
+    same stamped cache entries: :mod:`isocull._cache`) compile the others into the cache; the
+    tasks are then loaded from it. A child that fails, for any reason, costs only its time: the
+    task is compiled here as before. ``ISOCULL_COMPILE_PROCESSES`` caps the children (0: none).
+    """
+    import os
+    import pickle
+    import subprocess
+    import sys
+
+    ct = typeof(ctx)
+    sigs = {n: _ARGS[n](ct) for n in names}
+    missing = [n for n in names if (n, ct) not in _COMPILED and not _cached(n, sigs[n])]
+    try:
+        cap = int(os.environ.get("ISOCULL_COMPILE_PROCESSES", "8"))
+    except ValueError:
+        cap = 0
+    nchild = max(0, min(len(missing) - 1, (os.cpu_count() or 1) - 1, cap))
+    # longest task first to the least-loaded worker (this process or a child, which also pays its
+    # start-up and its own compilation of the shared helpers)
+    loads = [0.0] + [_CHILD_START_S] * nchild
+    plan: list[list[str]] = [[] for _ in loads]
+    for n in sorted(missing, key=lambda t: -_COMPILE_S[t]):
+        w = min(range(len(loads)), key=lambda i: loads[i])
+        plan[w].append(n)
+        loads[w] += _COMPILE_S[n]
+    code = ("import pickle, sys\n"
+            "from isocull.kernels import _FUNCS\n"
+            "for name, sig in pickle.loads(bytes.fromhex(sys.argv[1])):\n"
+            "    _FUNCS[name].compile(sig)\n")
+    children = []
+    for g in plan[1:]:
+        if not g:
+            continue
+        try:
+            children.append(subprocess.Popen([sys.executable, "-c", code, pickle.dumps([(n, sigs[n]) for n in g]).hex()],
+                                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                             stderr=subprocess.DEVNULL))
+        except OSError:
+            break
+    try:
+        for n in plan[0]:
+            _compiled(n, ctx)
+    finally:
+        for c in children:
+            c.wait()
+    for n in names:
+        _compiled(n, ctx)
+
+
 def _threads() -> int:
     """How many threads the engine uses: Numba's thread count (``numba.set_num_threads``, NUMBA_NUM_THREADS)."""
     return max(1, numba.get_num_threads())
@@ -846,10 +925,12 @@ def _stamp_callees() -> None:
     Numba would otherwise key their cache on this file alone, and a helper that inlines code
     from ``_svd`` or ``expressions`` could be loaded stale after an edit there.
     """
+    from numba.core.caching import FunctionCache
     from numba.core.registry import CPUDispatcher
 
     for obj in list(globals().values()):
-        if isinstance(obj, CPUDispatcher) and obj.targetoptions.get("cache"):
+        # ``cache=True`` is not kept in targetoptions: a caching dispatcher is one with a FunctionCache
+        if isinstance(obj, CPUDispatcher) and isinstance(getattr(obj, "_cache", None), FunctionCache):
             _cache.enable(obj, _cache.engine_sources())
 
 
