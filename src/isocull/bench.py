@@ -209,14 +209,18 @@ def bench_certificates(study: str = "table-5.5", poses: int = 300_000, designs: 
     return row
 
 
-def bench_startup(study: str = "table-4.1-row1", repeats: int = 2) -> dict[str, Any]:
+def bench_startup(study: str = "table-4.1-row1", repeats: int = 2, cold: bool = False) -> dict[str, Any]:
     """Wall seconds of ``python -m isocull run STUDY --json`` in fresh processes (issue 9: ≤ 3 s).
 
     The first run may compile what is not cached yet; the best of the later ones is the
-    figure: a new process that loads the engine from the on-disk cache.
+    figure: a new process that loads the engine from the on-disk cache. With ``cold``, one more
+    run with an empty cache directory (``NUMBA_CACHE_DIR``): the first run on a new machine
+    (issue 9's "first compile ≤ 10 s").
     """
+    import os
     import subprocess
     import sys
+    import tempfile
     import time
 
     cmd = [sys.executable, "-m", "isocull", "run", str(study_path(study)), "--json"]
@@ -225,8 +229,14 @@ def bench_startup(study: str = "table-4.1-row1", repeats: int = 2) -> dict[str, 
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, capture_output=True)
         times.append(time.perf_counter() - t0)
-    return {"study": study, "command": "python -m isocull run <study> --json", "first_s": times[0],
-            "second_process_s": min(times[1:])}
+    row: dict[str, Any] = {"study": study, "command": "python -m isocull run <study> --json", "first_s": times[0],
+                           "second_process_s": min(times[1:])}
+    if cold:
+        with tempfile.TemporaryDirectory() as d:
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=True, capture_output=True, env={**os.environ, "NUMBA_CACHE_DIR": d})
+            row["empty_cache_s"] = time.perf_counter() - t0
+    return row
 
 
 def bench_haptics(seconds: float = 3.0, n_steps: int = 20000) -> dict[str, Any]:
@@ -274,7 +284,7 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         "studies": bench_studies(("table-4.1-row1", "fig-5.2") if quick else STUDIES),
         "engine": bench_engine(repeats=1 if quick else 3, designs=20_000 if quick else None),
         **({} if quick else {"certificates": bench_certificates()}),
-        "startup": bench_startup(repeats=1 if quick else 2),
+        "startup": bench_startup(repeats=1 if quick else 2, cold=not quick),
         "haptics": bench_haptics(seconds=0.5 if quick else 3.0, n_steps=2000 if quick else 20000),
         "distributed": _bench_distributed(quick),
     }
