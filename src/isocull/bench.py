@@ -171,9 +171,10 @@ def bench_certificates(study: str = "table-5.5", poses: int = 300_000, designs: 
 
     ``workspace``: one design of the study (index N // 3) searched over its first ``poses`` poses
     (``Kernels.ws_range``), ns per pose with and without certificates. ``sweep``: ``designs``
-    designs at the middle pose, every one of them alive, against a threshold ŝ = 0.3 (most
-    culled: what a certificate can save) and with no incumbent (the exact path), ns per design.
-    One thread, best of ``repeats``, the two variants alternated.
+    designs at the middle pose, every one of them alive, against a threshold ŝ = 0.3 (most are
+    culled: what a certificate can save), ns per design with certificates and with the exact
+    path (the study with ``certificates = false``). One thread, best of ``repeats``, the two
+    variants alternated.
     """
     import math
 

@@ -320,8 +320,8 @@ def certify_cull(H, m, n, u, l, s_hat, A, W, D):
     """(culled, l'): is the design's bound at this pose certainly below ŝ (design sweep, 5.7)?
 
     l' = max(l, a σ_max lower bound from a Rayleigh quotient) is what the exact path's σ_max
-    cannot fall below; the design is culled if u/l' < ŝ, or if an LDLᵀ factorization shows
-    λ_min(A) < (ŝ l')² (LDLᵀ pivots), with margins covering the float32 bounds' outward rounding (2⁻²³) and
+    cannot fall below; the design is culled if u/l' < ŝ, or if the pivots of an LDLᵀ factorization
+    show λ_min(A) < (ŝ l')², with margins covering the float32 bounds' outward rounding (2⁻²³) and
     the exact path's own rounding, so a certified cull is one the exact path would make too.
     """
     if m == 6 and n == 6:
@@ -377,6 +377,7 @@ def _scratch(ctx):
         np.empty(MAX_DIM),
         np.empty((MAX_DIM, MAX_DIM)),
     )
+
 
 @intrinsic
 def prefetch_row(typingctx, arr, i):
@@ -700,10 +701,10 @@ def precompile(names: tuple[str, ...], ctx: tuple) -> None:
 
     Numba compiles one function at a time in a process (a global lock), and the first run on a
     machine compiles three or four tasks one after the other (≈ 35–45 s). When two or more are
-    missing from the cache and there is more than one CPU, this process compiles the first
-    missing one while child processes (``python -c``, same interpreter and environment, so the
-    same stamped cache entries: :mod:`isocull._cache`) compile the others into the cache; the
-    tasks are then loaded from it. A child that fails, for any reason, costs only its time: the
+    missing from the cache and there is more than one CPU, they are shared out, longest first
+    to the least-loaded worker, between this process and child processes (``python -c``, same
+    interpreter and environment, so the same stamped cache entries: :mod:`isocull._cache`),
+    which compile theirs into the cache; this process then loads those from it. A child that fails, for any reason, costs only its time: the
     task is compiled here as before. ``ISOCULL_COMPILE_PROCESSES`` caps the children (0: none).
     """
     import os
