@@ -17,7 +17,9 @@ an ordinary module-level compiled function that releases the GIL (:func:`_ws_pie
 :func:`_sweep_chunk`, :func:`_exhaustive_chunk`, :func:`_alive_chunk`), run on a pool of
 threads (:func:`_run_tasks`; as many as ``numba.get_num_threads()``). Tasks write disjoint
 slices and their records are combined in a fixed order, so results do not depend on the
-thread count or on timing. The task functions are compiled once per machine (Numba's
+thread count or on timing. The workspace search and the exhaustive search share one compiled
+loop over poses (:func:`_ws_scan`), so every pair of both is evaluated by the same code. The
+task functions are compiled once per machine (Numba's
 on-disk cache, stamped with the engine's sources: :mod:`isocull._cache`) with a pipeline that
 removes the reference counting of inlined helpers (:mod:`isocull._pipeline`); tasks not yet on
 disk are compiled side by side in child processes (:func:`precompile`). The robot's
@@ -30,7 +32,7 @@ file; the engine calls whatever the pointer holds).
 Why not Numba's parallel loops (``prange``), the first design: its parfor passes deep-copy
 and copy-propagate the loop body's IR at a cost superlinear in its size, and LLVM re-optimizes
 every linked helper once per loop and again for the generated gufunc — 150–170 s for the
-first run on a machine, against 35–55 s now, at the same speed per pair (benchmarks.md).
+first run on a machine, against 17–27 s now, at the same speed per pair (benchmarks.md).
 
 Rules, applied identically by all three (so culling equals exhaustive search):
 
@@ -279,17 +281,6 @@ def index_values(ip, code, dist, smin, smax):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def pair_a(mk, p, sjv, x, ip, fp, T, st, G, Gs, Tx, A, dg, of):
-    """(v0, v1, code): (σ_min, σ_max) for the GII, (s, 0) for a local index; code 0/1/2."""
-    code, dist, H = scaled_matrix(mk, p, sjv, x, ip, fp, T, st, G, Gs, Tx)
-    smin = 0.0
-    smax = 0.0
-    if code == 0:
-        smin, smax = extreme_sv(H, ip[I_M], ip[I_N], A, dg, of)
-    return index_values(ip, code, dist, smin, smax)
-
-
-@njit(cache=True, error_model="numpy", inline="always")
 def certify_pose(H, m, n, lo, hi, A, W, D1, D2):
     """True if pose's σ_min ≥ lo and σ_max ≤ hi are certain (workspace search, §5.5's extremes).
 
@@ -418,24 +409,20 @@ _PREFETCH = 4
 
 
 @njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
-def _ws_piece(mk, ctx, p0, sjv0, a, b, lo_b, hi_b, cert):
-    """Search positions [a, b) of one design (p0, sjv0): its extremes and counts (one task).
+def _ws_scan(mk, poses, order, p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, W, xv, a, b, lo_b, hi_b, cert):
+    """Positions [a, b) of one design (p, sjv): its extremes and counts; the loop of both searches.
 
+    Position t is pose ``order[t]``, the workspace's search order (the exhaustive search's min/max do
+    not depend on the order). Every array is the caller's, thread-local but for poses and order
+    (read-only; their reference counts change once per call, not per pose).
     Returns (lo, i_lo, far, hi, i_hi, n_unreach, n_nonfinite): x̲ is the least (v0, far, pose)
     and x̃ the greatest (v1, −pose) over the range, starting from :data:`WS_START`, so the
     records of disjoint ranges combine exactly (:func:`_merge_extremes`). A pose certified
     against (lo_b, hi_b), the extremes before this search step, cannot move them and is skipped.
     """
-    poses = ctx[5]
-    order = ctx[14]
-    ip, fp, T, st = ctx[10].copy(), ctx[11].copy(), ctx[8].copy(), ctx[9].copy()
-    p = p0.copy()  # thread-local: reference counts on shared arrays make the threads contend
-    sjv = sjv0.copy()
     kind = ip[I_INDEX]
-    G, Gs, Tx, A, dg, of, W = _scratch(ctx)
     m = ip[I_M]
     n = ip[I_N]
-    xv = np.empty(poses.shape[1])
     lo, i_lo, far, hi, i_hi = WS_START
     nu = 0
     nn = 0
@@ -471,6 +458,18 @@ def _ws_piece(mk, ctx, p0, sjv0, a, b, lo_b, hi_b, cert):
         elif code == 2:
             nn += 1
     return lo, i_lo, far, hi, i_hi, nu, nn
+
+
+@njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
+def _ws_piece(mk, ctx, p0, sjv0, a, b, lo_b, hi_b, cert):
+    """Search positions [a, b) of one design (p0, sjv0) in search order (one task; :func:`_ws_scan`)."""
+    poses = ctx[5]
+    ip, fp, T, st = ctx[10].copy(), ctx[11].copy(), ctx[8].copy(), ctx[9].copy()
+    p = p0.copy()  # thread-local: reference counts on shared arrays make the threads contend
+    sjv = sjv0.copy()
+    G, Gs, Tx, A, dg, of, W = _scratch(ctx)
+    xv = np.empty(poses.shape[1])
+    return _ws_scan(mk, poses, ctx[14], p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, W, xv, a, b, lo_b, hi_b, cert)
 
 
 def _merge_extremes(e, r):
@@ -591,7 +590,11 @@ def _alive_chunk(d0, d1, ctx, alive, base):
 
 @njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
 def _exhaustive_chunk(mk, d0, d1, start, ctx, values):
-    """Exact index of designs [d0, d1) into values[d − start]: (evals, n_unreach, n_nonfinite, feasible)."""
+    """Exact index of designs [d0, d1) into values[d − start]: (evals, n_unreach, n_nonfinite, feasible).
+
+    Each design's whole workspace through :func:`_ws_scan` without certificates, the workspace
+    search's own loop: one code path evaluates every pair of both searches.
+    """
     poses = ctx[5]
     template = ctx[4]
     kind = ctx[10][I_INDEX]
@@ -606,25 +609,18 @@ def _exhaustive_chunk(mk, d0, d1, start, ctx, values):
     nu = 0
     nn = 0
     ok = 0
+    # 0 and False as typed values: literal arguments would compile _ws_scan once more
+    first = M - M
+    no = M < 0
     for d in range(d0, d1):
         if not decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk):
             values[d - start] = np.nan
             continue
         ok += 1
-        lo = math.inf
-        hi = -math.inf
-        for xi in range(M):
-            for q in range(xv.shape[0]):
-                xv[q] = poses[xi, q]
-            a, b, code = pair_a(mk, p, sjv, xv, ip, fp, T, st, G, Gs, Tx, A, dg, of)
-            if code == 1:
-                nu += 1
-            elif code == 2:
-                nn += 1
-            if a < lo:
-                lo = a
-            if b > hi:
-                hi = b
+        lo, _il, _far, hi, _ih, u, f = _ws_scan(mk, poses, ctx[14], p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of,
+                                                W, xv, first, M, -math.inf, math.inf, no)
+        nu += u
+        nn += f
         evals += M
         if kind == INDEX_GII:
             values[d - start] = (lo / hi) if (lo > 0.0 and hi > 0.0) else 0.0
@@ -691,9 +687,12 @@ def _cached(name: str, sig) -> bool:
 #: The tasks a culling run uses, and with the exhaustive search (Table 5.7) every task.
 CULLING_TASKS = ("alive_chunk", "sweep_chunk", "ws_piece")
 ALL_TASKS = (*CULLING_TASKS, "exhaustive_chunk")
-# seconds each task's first compilation takes here (2 cores, 2026-12-17), for sharing them out
-_COMPILE_S = {"sweep_chunk": 21.0, "ws_piece": 11.0, "exhaustive_chunk": 10.0, "alive_chunk": 2.0}
-_CHILD_START_S = 8.0  # a child's interpreter start-up and its own compilation of the shared helpers
+# seconds each task's first compilation takes here after the shared helpers (2 cores, 2026-12-17),
+# for sharing them out; the exhaustive task is the workspace search's loop (_ws_scan) and a few lines,
+# so the two go to one worker
+_COMPILE_S = {"sweep_chunk": 13.0, "ws_piece": 8.5, "exhaustive_chunk": 2.5, "alive_chunk": 1.3}
+_TOGETHER = (("ws_piece", "exhaustive_chunk"),)
+_CHILD_START_S = 6.0  # a child's interpreter start-up and its own compilation of the shared helpers
 
 
 def precompile(names: tuple[str, ...], ctx: tuple) -> None:
@@ -719,15 +718,20 @@ def precompile(names: tuple[str, ...], ctx: tuple) -> None:
         cap = int(os.environ.get("ISOCULL_COMPILE_PROCESSES", "8"))
     except ValueError:
         cap = 0
-    nchild = max(0, min(len(missing) - 1, (os.cpu_count() or 1) - 1, cap))
     # longest task first to the least-loaded worker (this process or a child, which also pays its
     # start-up and its own compilation of the shared helpers)
+    units = [[n] for n in missing]
+    for group in _TOGETHER:  # tasks sharing a compiled loop: one worker compiles it once
+        together = [u for u in units if u[0] in group]
+        if len(together) > 1:
+            units = [u for u in units if u[0] not in group] + [[n for n in group if [n] in together]]
+    nchild = max(0, min(len(units) - 1, (os.cpu_count() or 1) - 1, cap))
     loads = [0.0] + [_CHILD_START_S] * nchild
     plan: list[list[str]] = [[] for _ in loads]
-    for n in sorted(missing, key=lambda t: -_COMPILE_S[t]):
+    for u in sorted(units, key=lambda u: -sum(_COMPILE_S[t] for t in u)):
         w = min(range(len(loads)), key=lambda i: loads[i])
-        plan[w].append(n)
-        loads[w] += _COMPILE_S[n]
+        plan[w].extend(u)
+        loads[w] += sum(_COMPILE_S[t] for t in u)
     code = ("import pickle, sys\n"
             "from isocull.kernels import _FUNCS\n"
             "for name, sig in pickle.loads(bytes.fromhex(sys.argv[1])):\n"

@@ -1,0 +1,126 @@
+"""The engine's compiler pipeline (isocull._pipeline): its faster passes give Numba's own results."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+from numba import njit
+from numba.core import ir_utils
+from numba.core.compiler import Compiler, CompilerBase, DefaultPassBuilder
+from numba.core.compiler_machinery import FunctionPass, register_pass
+from numba.core.typed_passes import NopythonTypeInference
+
+from isocull import _pipeline
+from isocull._pipeline import EnginePipeline
+
+
+@njit(inline="always")
+def _helper(a, i, s):
+    t = 0.0
+    for j in range(a.shape[1]):
+        if a[i, j] > s:
+            t += a[i, j]
+        else:
+            t -= s
+    return t
+
+
+@njit(inline="always")
+def _outer(a, s):
+    tot = 0.0
+    for i in range(a.shape[0]):
+        tot += _helper(a, i, s) if i % 2 == 0 else -_helper(a, i, 2.0 * s)
+    return tot
+
+
+def _task(a, b, s):
+    x = _outer(a, s)
+    y = b
+    z = y
+    if x > 0.0:
+        z = a
+    return x + _outer(z, -s) + _helper(y, 0, s)
+
+
+_SEEN: list[bool] = []
+
+
+@register_pass(mutates_CFG=False, analysis_only=True)
+class _CompareCopyPropagation(FunctionPass):
+    _name = "isocull_test_compare_copy_propagation"
+
+    def __init__(self):
+        FunctionPass.__init__(self)
+
+    def run_pass(self, state):
+        ours = _pipeline.copy_propagate(state.func_ir.blocks, state.typemap)
+        numbas = ir_utils.copy_propagate(state.func_ir.blocks, state.typemap)
+        _SEEN.append(ours == numbas and any(ours[1].values()))
+        return False
+
+
+@register_pass(mutates_CFG=True, analysis_only=False)
+class _NumbaSimplify(FunctionPass):
+    _name = "isocull_test_numba_simplify"
+
+    def __init__(self):
+        FunctionPass.__init__(self)
+
+    def run_pass(self, state):
+        ir_utils.simplify(state.func_ir, state.typemap, state.calltypes, state.metadata)
+        return True
+
+
+class _Reference(CompilerBase):
+    """Numba's default pipeline with its own simplify after type inference (what EnginePipeline replaces)."""
+
+    def define_pipelines(self):
+        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pm.add_pass_after(_CompareCopyPropagation, NopythonTypeInference)
+        pm.add_pass_after(_NumbaSimplify, _CompareCopyPropagation)
+        pm.finalize()
+        return [pm]
+
+
+def _llvm(pipeline) -> str:
+    fn = njit(pipeline_class=pipeline)(_task)
+    a = np.arange(12.0).reshape(3, 4)
+    fn(a, a.copy(), 1.5)
+    text = "\n".join(fn.inspect_llvm().values())
+    for pat, rep in ((r"\$\d+", "$"), (r"_\d+(?=\W)", "_"), (r"B\d+v\d+", "Bv"), (r"\bB\d+", "B"),
+                     (r"%\.\d+", "%."),
+                     (r"_v\d+_", "_v_"), (r"\s*;.*", ""),
+                     (r"\[\d+ x i8\]", "[n x i8]")):  # counters (names, labels, values), comments
+        text = re.sub(pat, rep, text)
+    return text
+
+
+def test_copy_propagate_matches_numba():
+    _SEEN.clear()
+    njit(pipeline_class=_Reference)(_task)(np.ones((2, 3)), np.ones((2, 3)), 0.5)
+    assert _SEEN and all(_SEEN)
+
+
+def test_engine_pipeline_gives_numbas_code():
+    ours = _llvm(EnginePipeline)
+    assert ours == _llvm(_Reference)
+    assert ours != _llvm(Compiler)  # the comparison sees what the simplification changes
+
+
+def test_block_copier_is_restored_and_falls_back():
+    from numba.core import inline_closurecall
+    import copy
+
+    assert inline_closurecall.copy is copy
+    with _pipeline._shared_scope_copies():
+        assert isinstance(inline_closurecall.copy, _pipeline._BlockCopier)
+        assert inline_closurecall.copy.copy is copy.copy  # everything else is the copy module
+    assert inline_closurecall.copy is copy
+    inline_closurecall.copy = object()  # another Numba layout: left alone
+    try:
+        sentinel = inline_closurecall.copy
+        with _pipeline._shared_scope_copies():
+            assert inline_closurecall.copy is sentinel
+    finally:
+        inline_closurecall.copy = copy
