@@ -84,3 +84,40 @@ def test_unknown_and_missing_parameters():
     ds = DesignSpace.build(big, [f"p{i}" for i in range(3)], {})
     assert ds.size == 10**9  # never materialized
     assert ds.decode(10**9 - 1)[0] == {"p0": 999.0, "p1": 999.0, "p2": 999.0}
+
+
+_SPECIAL = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, -0.0, 1e-310, 1e308]))
+
+
+@given(_SPECIAL, _SPECIAL)
+def test_fused_program_forms_equal_the_stack_forms(a, b):
+    """A copy and a ± × ÷ of two parameters run as one fused operation, bit for bit what the stack form gives."""
+    from isocull import expressions as ex
+
+    slots = {"a": 0, "b": 1, "c": 2}
+    for src, op in (("a + b", 4), ("a - b", 5), ("a * b", 6), ("a / b", 7), ("b", None)):
+        code, consts = ex.compile_program([("c", src)], [], slots)
+        assert code[0] == (ex._BIN if op else ex._COPY)  # fused
+        stack = [ex._LOAD, 0, ex._LOAD, 1, op, ex._STORE, 2, ex._END] if op else [ex._LOAD, 1, ex._STORE, 2, ex._END]
+        fused, plain = np.array([a, b, 0.0]), np.array([a, b, 0.0])
+        ex.run_program(code, consts, fused, np.empty(ex.STACK))
+        ex.run_program(np.array(stack, dtype=np.int64), consts, plain, np.empty(ex.STACK))
+        assert fused.tobytes() == plain.tobytes(), src
+    code, _ = ex.compile_program([("c", "2 * a"), ("a", "sqrt(b)")], ["a < c"], slots)
+    assert code[0] == ex._CONST  # other forms keep the stack program
+
+
+@given(st.lists(st.integers(1, 7), min_size=0, max_size=5), st.data())
+def test_odometer_digits_equal_division(sizes, data):
+    """Counting a range of designs' digits (the sweep's and feasibility loop's decoding) gives their mixed-radix digits."""
+    from isocull.kernels import advance, digits_of
+
+    sz = np.array(sizes, dtype=np.int64)
+    n = int(np.prod(sz)) if sizes else 1
+    d0 = data.draw(st.integers(0, n - 1))
+    dig = np.empty(len(sizes), dtype=np.int64)
+    digits_of.py_func(d0, sz, dig)
+    for d in range(d0, min(n, d0 + 60)):
+        if d > d0:
+            advance.py_func(sz, dig)
+        assert tuple(dig) == (tuple(int(x) for x in np.unravel_index(d, sizes)) if sizes else ())

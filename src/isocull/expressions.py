@@ -9,7 +9,8 @@ are compiled to a small postfix program (:func:`compile_program`) that the desig
 decoder interprets inside the compiled kernels (:func:`run_program`). Programs are
 data, not code: a new study with new expressions reuses the engine already compiled
 for its robot, instead of paying Numba's compilation again. A design is decoded once
-per sweep, so the interpretation cost (a few ns per operation) is negligible.
+per sweep, and the interpretation costs a few ns per operation; the commonest derived
+parameters (a copy of another, or one of + − × ÷ of two) are one fused operation each.
 """
 
 from __future__ import annotations
@@ -147,6 +148,10 @@ _AND, _OR, _NOT, _CHECK = 17, 18, 19, 20
 _F1 = {"abs": 30, "sqrt": 31, "sin": 32, "cos": 33, "tan": 34, "asin": 35, "acos": 36, "atan": 37,
        "exp": 38, "log": 39, "floor": 40, "ceil": 41, "radians": 42, "degrees": 43}
 _F2 = {"atan2": 50, "hypot": 51, "min": 52, "max": 53}
+# fused forms of the commonest derived parameters (no stack): p[d] = p[a] (COPY a d) and
+# p[d] = p[a] ∘ p[b] for ∘ in + − × ÷ (BIN ∘ a b d); one dispatch instead of three or four
+_COPY, _BIN = 21, 22
+_BIN_OPS = (4, 5, 6, 7)
 
 
 def compile_program(
@@ -232,10 +237,20 @@ def compile_program(
                     raise ExpressionError(field, src, f"{name}() takes exactly two arguments")
         return tree
 
+    def slot(node: ast.AST) -> int | None:
+        return slots[node.id] if isinstance(node, ast.Name) and node.id in slots else None
+
     for name, src in derived:
-        emit(parse(src, f"design.derived.{name}", False))
-        code.extend((_STORE, slots[name]))
-        push(-1)
+        tree = parse(src, f"design.derived.{name}", False)
+        if slot(tree) is not None:
+            code.extend((_COPY, slot(tree), slots[name]))
+        elif (isinstance(tree, ast.BinOp) and _ARITH[type(tree.op)] in _BIN_OPS
+              and slot(tree.left) is not None and slot(tree.right) is not None):
+            code.extend((_BIN, _ARITH[type(tree.op)], slot(tree.left), slot(tree.right), slots[name]))
+        else:
+            emit(tree)
+            code.extend((_STORE, slots[name]))
+            push(-1)
     for i, src in enumerate(constraints):
         emit(parse(src, f"design.constraints[{i}]", True))
         code.append(_CHECK)
@@ -257,7 +272,24 @@ def run_program(code, consts, p, stack):
         pc += 1
         if op == 0:
             return ok
-        if op == 1:
+        if op == 22:  # _BIN: the same IEEE operation as the stack form
+            f = code[pc]
+            a = p[code[pc + 1]]
+            b = p[code[pc + 2]]
+            if f == 4:
+                r = a + b
+            elif f == 5:
+                r = a - b
+            elif f == 6:
+                r = a * b
+            else:
+                r = a / b
+            p[code[pc + 3]] = r
+            pc += 4
+        elif op == 21:  # _COPY
+            p[code[pc + 1]] = p[code[pc]]
+            pc += 2
+        elif op == 1:
             stack[sp] = consts[code[pc]]
             pc += 1
             sp += 1

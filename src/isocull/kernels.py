@@ -131,11 +131,51 @@ def decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, cod
         i = r % sizes[k]
         r //= sizes[k]
         p[slots[k]] = vals[offs[k] + i]
+    return _derive(sj_slot, sj_fixed, conv, code, consts, p, sjv, stk)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _derive(sj_slot, sj_fixed, conv, code, consts, p, sjv, stk):
+    """The derived parameters and constraints (the design's program) and the actuator scales: feasibility."""
     ok = run_program(code, consts, p, stk)
     for j in range(sj_slot.shape[0]):
         s = p[sj_slot[j]] if sj_slot[j] >= 0 else sj_fixed[j]
         sjv[j] = s if conv == 0 else 1.0 / s
     return ok
+
+
+# Loops over consecutive designs count their grid digits like an odometer: design d + 1's digits
+# are d's plus one in the last place, with carries; :func:`decode_a`'s integer divisions (one per
+# axis, ≈ 40 cycles each) were most of a sweep pair's decoding. The parameters are the same.
+@njit(cache=True, error_model="numpy", inline="always")
+def digits_of(d, sizes, dig):
+    """dig = the grid digits of design d (the last axis varies fastest)."""
+    r = d
+    for k in range(sizes.shape[0] - 1, -1, -1):
+        dig[k] = r % sizes[k]
+        r //= sizes[k]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def advance(sizes, dig):
+    """dig += 1: the digits of the next design."""
+    k = sizes.shape[0] - 1
+    while k >= 0:
+        dig[k] += 1
+        if dig[k] < sizes[k]:
+            return
+        dig[k] = 0
+        k -= 1
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def decode_digits(dig, slots, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p, sjv, stk):
+    """:func:`decode_a` from the design's digits (:func:`digits_of`, :func:`advance`): the same p, sjv, feasibility."""
+    for i in range(template.shape[0]):
+        p[i] = template[i]
+    for k in range(slots.shape[0]):
+        p[slots[k]] = vals[offs[k] + dig[k]]
+    return _derive(sj_slot, sj_fixed, conv, code, consts, p, sjv, stk)
 
 @njit(cache=True, error_model="numpy")
 def decode(d, ctx, p, sjv, stk):
@@ -512,14 +552,18 @@ def _sweep_chunk(mk, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
     nn = 0
     best = -math.inf
     bidx = -1
+    dig = np.empty(sizes.shape[0], dtype=np.int64)
+    digits_of(d0, sizes, dig)
     for d in range(d0, d1):
+        if d > d0:
+            advance(sizes, dig)
         e = d - base
         if alive[e] == 0:
             continue
         present += 1
         if d == inc:
             continue
-        decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
+        decode_digits(dig, slots, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
         u = ub[e]
         l = lb[e] if kind == INDEX_GII else np.float32(0.0)
         dead = False
@@ -578,8 +622,12 @@ def _alive_chunk(d0, d1, ctx, alive, base):
     cnt = 0
     first = -1
     slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
+    dig = np.empty(sizes.shape[0], dtype=np.int64)
+    digits_of(d0, sizes, dig)
     for d in range(d0, d1):
-        ok = decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
+        if d > d0:
+            advance(sizes, dig)
+        ok = decode_digits(dig, slots, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
         alive[d - base] = 1 if ok else 0
         if ok:
             cnt += 1
