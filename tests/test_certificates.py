@@ -78,3 +78,18 @@ def test_non_finite_and_degenerate_inputs_are_not_certified():
     A[:6, :6] = np.eye(6)
     A[2, 3] = A[3, 2] = np.nan
     assert not _pd(A, 6, 0.5, False) and not _pd(A, 6, 2.0, True) and not _pd_both(A, 6, 0.5, 2.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, MAX_DIM), st.sampled_from([1.0, 10.0, 1e4]), st.integers(0, 2**31))
+def test_rayleigh_lower_bounds_lambda_max(k, cond, seed):
+    """The σ_max certificate's bound: ≤ λ_max, and ≥ both the largest diagonal entry and the
+    Rayleigh quotient of that column (the second moment ratio can only sharpen it)."""
+    from isocull._svd import rayleigh_lower
+
+    A, lam = _gram(np.random.default_rng(seed), k, cond)
+    b = rayleigh_lower(A, k)
+    assert b <= lam[-1] * (1 + 1e-12)
+    jm = int(np.argmax(np.diag(A)[:k]))
+    v = A[:k, jm]
+    assert b >= max(A[jm, jm], v @ A[:k, :k] @ v / (v @ v)) * (1 - 1e-12)

@@ -412,7 +412,14 @@ def gram_into(G, m, n, A):
 
 @njit(**_OPTS, inline="always")
 def rayleigh_lower(A, k):
-    """A lower bound of λ_max(A): the larger of max diag(A) and the Rayleigh quotient of its column."""
+    """A lower bound of λ_max(A) for A ⪰ 0: the largest of max diag(A) and two power-moment ratios.
+
+    With e the unit vector of the largest diagonal entry, v = Ae and w = Av, the moments
+    μ_t = eᵀAᵗe = Σ c_i λ_iᵗ (c_i ≥ 0) give μ₃/μ₂ = vᵀw / vᵀv (the Rayleigh quotient of v) and
+    μ₄/μ₃ = wᵀw / vᵀw; each is an average of the λ_i with weights ≥ 0, hence ≤ λ_max, and
+    μ₄/μ₃ ≥ μ₃/μ₂ (the moments are log-convex), at the cost of k more products (w is computed
+    for the first one anyway).
+    """
     jm = 0
     dm = A[0, 0]
     for j in range(1, k):
@@ -421,6 +428,7 @@ def rayleigh_lower(A, k):
             jm = j
     vv = 0.0
     vav = 0.0
+    ww = 0.0
     for i in range(k):
         ai = A[i, jm]
         vv += ai * ai
@@ -428,7 +436,12 @@ def rayleigh_lower(A, k):
         for j in range(k):
             s += A[i, j] * A[j, jm]
         vav += ai * s
+        ww += s * s
     rq = vav / vv if vv > 0.0 else 0.0
+    if vav > 0.0:
+        r4 = ww / vav
+        if r4 > rq:
+            rq = r4
     return rq if rq > dm else dm
 
 

@@ -229,15 +229,20 @@ def _frame_task_matrix(ip, fp, st, x, Tx):
 def _scale_diagonal(G, Gs, T, sjv, conv, m, n):
     """Gs = rows and columns of G scaled by diagonal T and sjv; False if an entry is not finite.
 
-    One finiteness test of the sum (NaN and inf propagate), entry by entry only if it fails.
+    One finiteness test of the sum (NaN and inf propagate), entry by entry only if it fails. The
+    sum is taken row by row (m short chains of additions instead of one of m·n: 6 × 6, 36 dependent
+    additions were ≈ 40 ns of latency); the order cannot change the answer (an overflow to inf
+    only sends the test to the entry-by-entry check).
     """
     tot = 0.0
     for i in range(m):
         r = T[i, i] if conv == 2 else sjv[i]
+        rs = 0.0
         for j in range(n):
             g = G[i, j] * r * (sjv[j] if conv == 2 else T[j, j])
             Gs[i, j] = g
-            tot += g
+            rs += g
+        tot += rs
     if not np.isfinite(tot):
         for i in range(m):
             for j in range(n):
