@@ -261,6 +261,18 @@ def compile_program(
     return np.array(code, dtype=np.int64), np.array(consts if consts else [0.0], dtype=np.float64)
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _basic(f, a, b):
+    """a + b, a − b, a × b or a ÷ b for f = 4, 5, 6, 7 (the stack form's and the fused form's arithmetic)."""
+    if f == 4:
+        return a + b
+    if f == 5:
+        return a - b
+    if f == 6:
+        return a * b
+    return a / b
+
+
 @njit(cache=True, error_model="numpy")
 def run_program(code, consts, p, stack):
     """Interpret a program over the parameter vector p; returns feasibility."""
@@ -273,18 +285,7 @@ def run_program(code, consts, p, stack):
         if op == 0:
             return ok
         if op == 22:  # _BIN: the same IEEE operation as the stack form
-            f = code[pc]
-            a = p[code[pc + 1]]
-            b = p[code[pc + 2]]
-            if f == 4:
-                r = a + b
-            elif f == 5:
-                r = a - b
-            elif f == 6:
-                r = a * b
-            else:
-                r = a / b
-            p[code[pc + 3]] = r
+            p[code[pc + 3]] = _basic(code[pc], p[code[pc + 1]], p[code[pc + 2]])
             pc += 4
         elif op == 21:  # _COPY
             p[code[pc + 1]] = p[code[pc]]
@@ -344,14 +345,8 @@ def run_program(code, consts, p, stack):
             sp -= 1
             b = stack[sp]
             a = stack[sp - 1]
-            if op == 4:
-                r = a + b
-            elif op == 5:
-                r = a - b
-            elif op == 6:
-                r = a * b
-            elif op == 7:
-                r = a / b
+            if op <= 7:
+                r = _basic(op, a, b)
             elif op == 8:
                 r = a**b
             elif op == 9:
