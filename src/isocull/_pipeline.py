@@ -95,12 +95,12 @@ class _BlockCopier:
     """
 
     def __init__(self):
-        self._last = None  # (scope, its state, its copy); holding the scope keeps its id unique
+        self._last = None  # (scope, its variable count, its copy); holding the scope keeps its id unique
 
     def deepcopy(self, x, memo=None):
         if memo is None and isinstance(x, ir.Block) and isinstance(x.scope, ir.Scope):
             sc = x.scope
-            state = (len(sc.localvars._con), sum(sc.redefined.values()))
+            state = len(sc.localvars._con)  # a redefinition defines a new variable, so this changes too
             last = self._last
             if last is None or last[0] is not sc or last[1] != state:
                 last = self._last = (sc, state, copy.deepcopy(sc))
