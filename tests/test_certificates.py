@@ -13,7 +13,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
-from isocull._svd import MAX_DIM, shifted_pd, shifted_pd_both
+from isocull._svd import MAX_DIM, extreme_sv, shifted_pd, shifted_pd_both
+from isocull.kernels import certify_cull, down32, ratio_bound, up32
 
 
 @njit(cache=True)
@@ -93,3 +94,64 @@ def test_rayleigh_lower_bounds_lambda_max(k, cond, seed):
     jm = int(np.argmax(np.diag(A)[:k]))
     v = A[:k, jm]
     assert b >= max(A[jm, jm], v @ A[:k, :k] @ v / (v @ v)) * (1 - 1e-12)
+
+
+@njit  # not cached: it inlines the engine's certify_cull, and Numba keys a cache on this file alone
+def _cull_and_exact(H, m, n, u, l, s_hat):
+    """certify_cull's answer, and the exact path's bound at the same pose (as _sweep_chunk forms it)."""
+    A = np.zeros((MAX_DIM, MAX_DIM))
+    W = np.zeros((MAX_DIM, MAX_DIM))
+    D = np.zeros(MAX_DIM)
+    cut, _l2 = certify_cull(H, m, n, u, l, s_hat, A, W, D)
+    smin, smax = extreme_sv(H, m, n, A, np.zeros(MAX_DIM), np.zeros(MAX_DIM))
+    ue = up32(smin)
+    le = down32(smax)
+    return cut, ratio_bound(ue if ue < u else u, le if le > l else l)
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(4, MAX_DIM), st.integers(4, MAX_DIM),
+       st.sampled_from([1.0, 1e-15, 1e15, 1e-60, 1e60, 1e-140, 1e140]), st.floats(-0.3, 0.3), st.booleans())
+def test_certified_culls_are_culls_of_the_exact_path(seed, m, n, scale, rel, stored):
+    """A design culled by a certificate (column norms, Rayleigh/ratio or LDLᵀ) is one the exact
+    path would cull at that pose too: its bound from the exact singular values is below ŝ,
+    for thresholds within ±30 % of the true ratio, column scales spread over 12 decades and
+    magnitudes beyond float32's range and the engine's guards (where the float32 bounds saturate
+    and nothing may be culled that the exact path keeps)."""
+    rng = np.random.default_rng(seed)
+    H = np.zeros((MAX_DIM, MAX_DIM))
+    H[:m, :n] = rng.standard_normal((m, n)) * np.geomspace(1.0, 10.0 ** rng.uniform(-6, 6), n) * scale
+    sv = np.linalg.svd(H[:m, :n], compute_uv=False)
+    ratio = sv[-1] / sv[0]
+    s_hat = ratio * (1.0 + rel)
+    u, l = np.float32(np.inf), np.float32(0.0)
+    if stored:  # float32 bounds kept from earlier poses (inf / 0 beyond float32's range, as in the engine)
+        u = up32(sv[-1] * rng.uniform(1.0, 3.0))
+        l = down32(sv[0] * rng.uniform(0.2, 1.0))
+    cut, exact_bound = _cull_and_exact(H, m, n, u, l, s_hat)
+    if cut:
+        assert exact_bound < s_hat
+    if rel < -1e-3 and not stored:
+        assert not cut  # the true ratio is above ŝ: nothing may cull it
+
+
+def test_column_norms_cull_before_the_gram_matrix():
+    """The pretest: σ_min ≤ min_j ‖ĝ_j‖ and σ_max ≥ max_j ‖ĝ_j‖ (the Gram matrix's diagonal)."""
+    from isocull._svd import gram_diag_into, gram_into
+
+    rng = np.random.default_rng(5)
+    H = np.zeros((MAX_DIM, MAX_DIM))
+    H[:6, :6] = rng.standard_normal((6, 6))
+    H[:6, 2] *= 1e-3  # one short column: σ_min / σ_max ≤ about 1e-3
+    A = np.zeros((MAX_DIM, MAX_DIM))
+    k, lo, hi, tr = gram_diag_into(H, 6, 6, A)
+    cn = (H[:6, :6] ** 2).sum(0)
+    assert k == 6 and lo == pytest.approx(cn.min()) and hi == pytest.approx(cn.max()) and tr == pytest.approx(cn.sum())
+    assert np.allclose(np.diag(A)[:6], cn)
+    A2 = np.zeros((MAX_DIM, MAX_DIM))
+    gram_into(H, 6, 6, A2)
+    assert np.allclose(A2[:6, :6], H[:6, :6].T @ H[:6, :6])
+    H[:5, 4] = H[:5, 4] * 1e-3  # wide case (m < n): rows
+    assert gram_diag_into(H, 5, 6, A)[0] == 5 and np.allclose(np.diag(A)[:5], (H[:5, :6] ** 2).sum(1))
+    cut, exact_bound = _cull_and_exact(H, 6, 6, np.float32(np.inf), np.float32(0.0), 0.01)
+    assert cut and exact_bound < 0.01

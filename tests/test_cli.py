@@ -131,6 +131,19 @@ def test_bench_certificates_row():
         assert r[k]["ratio"] == pytest.approx(r[k]["exact"] / r[k]["certificates"])
 
 
+def test_bench_certificate_study_row():
+    """The whole-study row (issue 9, item 4): both runs alternate, find one optimum, report rates."""
+    from isocull.bench import bench_certificate_study
+    from isocull.study import parse_study
+    from test_stewart import _random_stewart_problem
+
+    r = bench_certificate_study(parse_study({"name": "stewart-small", **_random_stewart_problem(3)}), repeats=1)
+    assert r["study"] == "stewart-small" and r["evaluations"] > 0
+    for k in ("certificates", "exact"):
+        assert r["wall_s"][k] > 0 and r["evaluations_per_s"][k] == pytest.approx(r["evaluations"] / r["wall_s"][k])
+    assert r["ratio"] == pytest.approx(r["wall_s"]["exact"] / r["wall_s"]["certificates"])
+
+
 def test_bench_quick_json(capsys):
     """`bench --quick --json` has the documented keys and positive ratios."""
     assert main(["bench", "--quick", "--json"]) == 0

@@ -227,6 +227,18 @@ def test_culling_equals_exhaustive_on_random_stewart_problems(seed):
     assert a.x_min == b.x_min and a.x_max == b.x_max
 
 
+@pytest.mark.parametrize("seed", range(0, 24, 3))
+def test_certificates_change_nothing_but_time(seed):
+    """With and without certificates: the same result, loops and evaluation counts (a certificate
+    culls or skips only what the exact path would at the same pose)."""
+    st = _random_stewart_problem(seed)
+    out = []
+    for c in (True, False):
+        st["search"].update(certificates=c, block=5)
+        out.append(cull(Problem.from_study(parse_study(st))).to_dict(timings=False))
+    assert out[0] == out[1]
+
+
 def test_random_stewart_problems_reach_the_unreachable_rule():
     """The random problems above do exercise unreachable poses and non-zero GIIs."""
     unreachable = nonzero = 0

@@ -391,12 +391,39 @@ CERT_MARGIN = 1e-10
 
 
 @njit(**_OPTS, inline="always")
-def gram_into(G, m, n, A):
-    """The smaller Gram matrix of the leading m×n block of G into A[:k, :k]; returns (k, trace)."""
+def gram_diag_into(G, m, n, A):
+    """The diagonal of the smaller Gram matrix of the leading m×n block of G into A: (k, min, max, trace).
+
+    A's diagonal holds the squared column norms of Ĝ (m ≥ n; row norms if m < n), and
+    σ_min ≤ min_j ‖ĝ_j‖, σ_max ≥ max_j ‖ĝ_j‖ (σ_k ≤ ‖Ĝe_j‖ ≤ σ_1 for unit e_j): bounds that cost
+    k·max(m, n) products, a sixth of the whole Gram matrix for 6 × 6.
+    """
     k = n if m >= n else m
     tr = 0.0
+    lo = math.inf
+    hi = 0.0
     for i in range(k):
-        for j in range(i, k):
+        s = 0.0
+        if m >= n:
+            for r in range(m):
+                s += G[r, i] * G[r, i]
+        else:
+            for r in range(n):
+                s += G[i, r] * G[i, r]
+        A[i, i] = s
+        tr += s
+        if s < lo:
+            lo = s
+        if s > hi:
+            hi = s
+    return k, lo, hi, tr
+
+
+@njit(**_OPTS, inline="always")
+def gram_offdiag_into(G, m, n, A, k):
+    """The off-diagonal entries of the Gram matrix of :func:`gram_diag_into` (the rest of A[:k, :k])."""
+    for i in range(k):
+        for j in range(i + 1, k):
             s = 0.0
             if m >= n:
                 for r in range(m):
@@ -406,7 +433,13 @@ def gram_into(G, m, n, A):
                     s += G[i, r] * G[j, r]
             A[i, j] = s
             A[j, i] = s
-        tr += A[i, i]
+
+
+@njit(**_OPTS, inline="always")
+def gram_into(G, m, n, A):
+    """The smaller Gram matrix of the leading m×n block of G into A[:k, :k]; returns (k, trace)."""
+    k, _lo, _hi, tr = gram_diag_into(G, m, n, A)
+    gram_offdiag_into(G, m, n, A, k)
     return k, tr
 
 
@@ -442,7 +475,8 @@ def rayleigh_lower(A, k):
         r4 = ww / vav
         if r4 > rq:
             rq = r4
-    return rq if rq > dm else dm
+    # the moments grow as λ⁴: beyond σ ≈ 1e38 they overflow, and inf/inf or inf/x is no bound
+    return rq if (rq > dm and rq < math.inf) else dm
 
 
 @njit(**_OPTS, inline="always")

@@ -21,7 +21,7 @@ import numpy as np
 from isocull._svd import batch_extreme_sv, batch_extreme_sv_scalar
 from isocull.cull import CullingSolver
 from isocull.reproduce import study_path
-from isocull.study import Problem, load_study
+from isocull.study import Problem, Study, load_study
 
 __all__ = ["bench_engine", "bench_kernels", "bench_studies", "run_bench"]
 
@@ -210,6 +210,36 @@ def bench_certificates(study: str = "table-5.5", poses: int = 300_000, designs: 
     return row
 
 
+def bench_certificate_study(study: str | Study = "table-5.5", repeats: int = 3) -> dict[str, Any]:
+    """A whole culling run of ``study`` with and without certificates (issue 9, item 4: ≥ 3×).
+
+    The two runs alternate ``repeats`` times in this process (all threads), best wall of each, so
+    that both see the same machine: on a shared VM the speed drifts by 1.5–2× over minutes, more
+    than the effect measured. Both must find the same optimum with the same evaluation count (a
+    certificate culls only what the exact path would cull at the same pose).
+    """
+    base = _study(study) if isinstance(study, str) else study
+    pr = {c: Problem.from_study(base.model_copy(update={"search": base.search.model_copy(update={"certificates": c})}))
+          for c in (True, False)}
+    best: dict[bool, float] = {True: float("inf"), False: float("inf")}
+    res = {}
+    for c, p in pr.items():  # compile or load, outside the timing
+        CullingSolver(p).run()
+    for _ in range(repeats):
+        for c, p in pr.items():
+            r = CullingSolver(p).run()
+            best[c] = min(best[c], r.wall_s)
+            res[c] = r
+    if (res[True].design_index, res[True].value, res[True].evaluations) != (
+            res[False].design_index, res[False].value, res[False].evaluations):
+        raise AssertionError(f"{base.name}: certificates changed the result")
+    ev = res[True].evaluations
+    return {"study": base.name, "repeats": repeats, "evaluations": ev,
+            "wall_s": {"certificates": best[True], "exact": best[False]},
+            "evaluations_per_s": {"certificates": ev / best[True], "exact": ev / best[False]},
+            "ratio": best[False] / best[True]}
+
+
 def bench_startup(study: str = "table-4.1-row1", repeats: int = 2, cold: bool = False) -> dict[str, Any]:
     """Wall seconds of ``python -m isocull run STUDY --json`` in fresh processes (issue 9: ≤ 3 s).
 
@@ -284,7 +314,7 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         "kernels": bench_kernels(repeats=2 if quick else 30, scale=0.05 if quick else 1.0),
         "studies": bench_studies(("table-4.1-row1", "fig-5.2") if quick else STUDIES),
         "engine": bench_engine(repeats=1 if quick else 3, designs=20_000 if quick else None),
-        **({} if quick else {"certificates": bench_certificates()}),
+        **({} if quick else {"certificates": bench_certificates(), "certificates_study": bench_certificate_study()}),
         "startup": bench_startup(repeats=1 if quick else 2, cold=not quick),
         "haptics": bench_haptics(seconds=0.5 if quick else 3.0, n_steps=2000 if quick else 20000),
         "distributed": _bench_distributed(quick),

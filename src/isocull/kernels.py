@@ -62,7 +62,8 @@ from numba.extending import intrinsic
 
 from isocull import _cache
 from isocull._pipeline import EnginePipeline
-from isocull._svd import CERT_MARGIN, MAX_DIM, extreme_sv, gram_into, rayleigh_lower, shifted_pd, shifted_pd_both
+from isocull._svd import (CERT_MARGIN, MAX_DIM, extreme_sv, gram_diag_into, gram_into, gram_offdiag_into, rayleigh_lower,
+                          shifted_pd, shifted_pd_both)
 from isocull.expressions import STACK, run_program
 from isocull.orientation import rotation_into
 
@@ -355,10 +356,13 @@ def _certify_pose(H, m, n, lo, hi, A, W, D1, D2):
 def certify_cull(H, m, n, u, l, s_hat, A, W, D):
     """(culled, l'): is the design's bound at this pose certainly below ŝ (design sweep, 5.7)?
 
-    l' = max(l, a σ_max lower bound from a Rayleigh quotient) is what the exact path's σ_max
-    cannot fall below; the design is culled if u/l' < ŝ, or if the pivots of an LDLᵀ factorization
-    show λ_min(A) < (ŝ l')², with margins covering the float32 bounds' outward rounding (2⁻²³) and
-    the exact path's own rounding, so a certified cull is one the exact path would make too.
+    First the column norms of Ĝ (the Gram matrix's diagonal: σ_min ≤ min_j ‖ĝ_j‖ and
+    σ_max ≥ max_j ‖ĝ_j‖), which cull most designs at a sweep's first pose (Table 5.5: 92 %)
+    for a sixth of the Gram matrix's products. Then l' = max(l, a σ_max lower bound from a
+    Rayleigh quotient) is what the exact path's σ_max cannot fall below; the design is culled
+    if u/l' < ŝ, or if the pivots of an LDLᵀ factorization show λ_min(A) < (ŝ l')², with margins
+    covering the float32 bounds' outward rounding (2⁻²³) and the exact path's own rounding, so a
+    certified cull is one the exact path would make too.
     """
     if m == 6 and n == 6:
         return _certify_cull(H, 6, 6, u, l, s_hat, A, W, D)
@@ -367,10 +371,16 @@ def certify_cull(H, m, n, u, l, s_hat, A, W, D):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _certify_cull(H, m, n, u, l, s_hat, A, W, D):
-    k, tr = gram_into(H, m, n, A)
+    k, dlo, dhi, tr = gram_diag_into(H, m, n, A)
     mg = CERT_MARGIN * tr
-    lam = rayleigh_lower(A, k) * (1.0 - 1e-9) - mg
+    # σ_min² ≤ min diag(A) and σ_max² ≥ max diag(A), and the exact path's λ are within mg of the true
+    # ones; only where the exact path's float32 bounds would not saturate (1e-20 < σ_max < 1e30), so
+    # that this test culls no design the exact path keeps (mg also keeps it to ŝ > 1e-5)
+    if dhi < 1e60 and dhi > 1e-40 and (dlo + mg) * (1.0 + 1e-6) < s_hat * s_hat * (dhi - mg):
+        return True, l
+    gram_offdiag_into(H, m, n, A, k)
     l2 = l
+    lam = rayleigh_lower(A, k) * (1.0 - 1e-9) - mg
     if lam > 0.0:
         lc = down32(math.sqrt(lam))
         if lc > l2:
