@@ -56,3 +56,52 @@ def test_every_cached_engine_function_is_stamped_with_the_engine_sources():
     for o in cached:
         assert isinstance(o._cache, _cache._Cache), o.py_func.__name__
         assert _cache._DIGESTS[o.py_func] == want, o.py_func.__name__
+
+
+def test_every_problem_has_the_static_ctx_type():
+    """The tasks' signatures are known before a study is read (kernels.begin_compile): every problem's
+    ctx has the type kernels.CTX_TYPE, planar or spatial, scaled or not, with or without a frame."""
+    from numba import typeof
+
+    import isocull.kernels as K
+    from isocull.reproduce import study_path
+    from isocull.study import Problem, load_study, parse_study
+    from test_stewart import _random_stewart_problem
+
+    studies = [load_study(study_path(s)) for s in ("table-4.1-row1", "fig-5.2", "rr-mass-fine")]
+    studies.append(parse_study(_random_stewart_problem(1)))
+    for st in studies:
+        assert typeof(Problem.from_study(st).ctx) == K.CTX_TYPE, st.name
+
+
+def test_compile_plan_shares_the_tasks_out():
+    """Longest first to the least-loaded worker; the workspace and exhaustive tasks (one compiled loop)
+    together; nothing for children when one task is missing or no child may run."""
+    import isocull.kernels as K
+
+    assert K._plan(list(K.CULLING_TASKS), 1) == [["sweep_chunk", "alive_chunk"], ["ws_piece"]]
+    assert K._plan(list(K.ALL_TASKS), 1) == [["sweep_chunk", "alive_chunk"], ["ws_piece", "exhaustive_chunk"]]
+    assert K._plan(list(K.ALL_TASKS), 3) == [["sweep_chunk"], ["ws_piece", "exhaustive_chunk"], ["alive_chunk"]]
+    assert K._plan(list(K.CULLING_TASKS), 0) == [["sweep_chunk", "ws_piece", "alive_chunk"]]
+    assert K._plan(["ws_piece"], 4) == [["ws_piece"]] and K._plan([], 4) == [[]]
+
+
+def test_waiting_for_the_helper_child_ends_when_it_reports_or_fails():
+    """This process waits for the child compiling the shared helpers until it says so, or exits."""
+    import subprocess
+    import threading
+
+    import isocull.kernels as K
+
+    for code, reports in (("print('shared', flush=True); import time; time.sleep(30)", True),
+                          ("import sys; sys.exit(3)", False)):
+        c = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+        state = K._Compiling.__new__(K._Compiling)  # only the watcher, no compilation
+        state.shared_ready = threading.Event()
+        state.children = [c]
+        state.watcher = threading.Thread(target=state._watch, args=(c,), daemon=True)
+        state.watcher.start()
+        assert state.shared_ready.wait(20.0)
+        assert (c.poll() is None) == reports  # reported while still running, or the child had ended
+        state.abandon()  # a running child is stopped, its pipe closed
+        assert c.returncode is not None and c.stdout.closed and state.children == []

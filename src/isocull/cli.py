@@ -130,6 +130,10 @@ def _run(args, out: Console, err: Console) -> int:
     study = load_study(args.study)
     if args.method:
         study = study.model_copy(update={"method": args.method})
+    if study.method != "exhaustive" and args.backend == "local" and args.address is None and args.workers is None:
+        from isocull.kernels import CULLING_TASKS, begin_compile
+
+        begin_compile(CULLING_TASKS)  # what the cache lacks, in child processes while the problem is built
     problem = Problem.from_study(study)
     show = not args.json and not args.quiet
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
@@ -246,12 +250,13 @@ def _reproduce(args, out: Console) -> int:
 
 def _demo(args, out: Console) -> int:
     from isocull.cull import cull, exhaustive
-    from isocull.kernels import ALL_TASKS, precompile
+    from isocull.kernels import ALL_TASKS, begin_compile, precompile
     from isocull.reproduce import study_path
     from isocull.study import Problem, load_study
 
-    problem = Problem.from_study(load_study(study_path("table-4.1-row1")))
     t0 = time.perf_counter()
+    begin_compile(ALL_TASKS)  # what the disk cache lacks, in child processes while the problem is built
+    problem = Problem.from_study(load_study(study_path("table-4.1-row1")))
     precompile(ALL_TASKS, problem.ctx)  # both searches' tasks at once: in parallel where not cached yet
     engine_s = time.perf_counter() - t0
     res = cull(problem)

@@ -49,6 +49,7 @@ down), so a bound ratio is never below the true one: culling stays exact.
 
 from __future__ import annotations
 
+import atexit
 import math
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -742,9 +743,15 @@ def _cached(name: str, sig) -> bool:
     if not isinstance(cache, _cache._Cache):  # compiling in memory: nothing to share with other processes
         return True
     try:
-        return cache.load_overload(sig, fn.targetctx) is not None
+        cres = cache.load_overload(sig, fn.targetctx)
     except Exception:  # an unreadable entry: Numba recompiles it
         return False
+    if cres is None:
+        return False
+    # keep what was loaded, as Dispatcher.compile does on a cache hit (else _compiled loads it again)
+    fn.targetctx.insert_user_function(cres.entry_point, cres.fndesc, [cres.library])
+    fn.add_overload(cres)
+    return True
 
 
 #: The tasks a culling run uses, and with the exhaustive search (Table 5.7) every task.
@@ -757,6 +764,149 @@ _COMPILE_S = {"sweep_chunk": 13.0, "ws_piece": 8.5, "exhaustive_chunk": 2.5, "al
 _TOGETHER = (("ws_piece", "exhaustive_chunk"),)
 _CHILD_START_S = 6.0  # a child's interpreter start-up and its own compilation of the shared helpers
 
+_F1 = types.float64[::1]
+_F2 = types.float64[:, ::1]
+_I1 = types.int64[::1]
+#: typeof(:attr:`isocull.study.Problem.ctx`), the same for every study (tests/test_engine_cache.py): each
+#: task has one signature, known before a study is read, so compiling can start before the study is.
+CTX_TYPE = types.Tuple((_I1, _I1, _I1, _F1, _F1, _F2, _I1, _F1, _F2, _F1, _I1, _F1, _I1, _F1, _I1))
+# Helpers that every task but alive_chunk links, ≈ 5 s to compile (the SVD paths): one child compiles
+# them first, into the disk cache, and says so; this process waits for that before its own tasks that
+# need them instead of compiling them a second time.
+_SHARED = (("extreme_sv", (_F2, types.int64, types.int64, _F2, _F1, _F1)), ("_scratch", None))
+_NEEDS_SHARED = frozenset({"sweep_chunk", "ws_piece", "exhaustive_chunk"})
+_CHILD_CODE = ("import pickle, sys\n"
+               "from isocull import kernels\n"
+               "shared, tasks = pickle.loads(bytes.fromhex(sys.argv[1]))\n"
+               "for name, sig in shared:\n"
+               "    kernels._shared_func(name).compile(sig)\n"
+               "print('shared', flush=True)\n"
+               "for name, sig in tasks:\n"
+               "    kernels._FUNCS[name].compile(sig)\n")
+
+
+def _shared_func(name: str):
+    return extreme_sv if name == "extreme_sv" else globals()[name]
+
+
+def _plan(missing: list[str], max_children: int) -> list[list[str]]:
+    """Tasks per worker: [this process's, child 1's, …], longest first to the least-loaded worker.
+
+    A child also pays its start-up and the shared helpers (:data:`_CHILD_START_S`); tasks that share
+    a compiled loop (:data:`_TOGETHER`) go to one worker. Children without a task are left out.
+    """
+    units = [[n] for n in missing]
+    for group in _TOGETHER:
+        together = [u for u in units if u[0] in group]
+        if len(together) > 1:
+            units = [u for u in units if u[0] not in group] + [[n for n in group if [n] in together]]
+    nchild = max(0, min(len(units) - 1, max_children))
+    loads = [0.0] + [_CHILD_START_S] * nchild
+    plan: list[list[str]] = [[] for _ in loads]
+    for u in sorted(units, key=lambda u: -sum(_COMPILE_S[t] for t in u)):
+        w = min(range(len(loads)), key=lambda i: loads[i])
+        plan[w].extend(u)
+        loads[w] += sum(_COMPILE_S[t] for t in u)
+    return [plan[0]] + [g for g in plan[1:] if g]
+
+
+class _Compiling:
+    """Child processes compiling tasks into the disk cache (:func:`begin_compile`), and this process's share."""
+
+    def __init__(self, names: tuple[str, ...], ct) -> None:
+        import os
+        import pickle
+        import subprocess
+        import sys
+
+        self.ct = ct
+        self.children: list = []
+        self.watcher: threading.Thread | None = None
+        self.shared_ready = threading.Event()  # set when the helper child has cached _SHARED, or is gone
+        sigs = {n: _ARGS[n](ct) for n in names}
+        missing = [n for n in names if (n, ct) not in _COMPILED and not _cached(n, sigs[n])]
+        try:
+            cap = int(os.environ.get("ISOCULL_COMPILE_PROCESSES", "8"))
+        except ValueError:
+            cap = 0
+        plan = _plan(missing, max(0, min((os.cpu_count() or 1) - 1, cap)))
+        # this process: tasks without the shared helpers first (while the helper child compiles them)
+        self.mine = sorted(plan[0], key=lambda n: n in _NEEDS_SHARED)
+        shared = [(n, sig if sig is not None else (ct,)) for n, sig in _SHARED]
+        helper = None
+        for g in plan[1:]:
+            first = helper is None and any(n in _NEEDS_SHARED for n in self.mine)
+            arg = pickle.dumps((shared if first else [], [(n, sigs[n]) for n in g])).hex()
+            try:
+                c = subprocess.Popen([sys.executable, "-c", _CHILD_CODE, arg], stdin=subprocess.DEVNULL,
+                                     stdout=subprocess.PIPE if first else subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL, text=True)
+            except OSError:
+                break
+            self.children.append(c)
+            if first:
+                helper = c
+                self.watcher = threading.Thread(target=self._watch, args=(c,), daemon=True)
+                self.watcher.start()
+        if helper is None:
+            self.shared_ready.set()
+
+    def _watch(self, c) -> None:
+        try:
+            for line in c.stdout:
+                if line.strip() == "shared":
+                    break
+        finally:
+            self.shared_ready.set()  # also when the child failed: this process compiles them itself
+
+    def finish(self, names: tuple[str, ...], ctx: tuple) -> None:
+        """Compile this process's share, wait for the children, then load every task of ``names``."""
+        try:
+            for n in self.mine:
+                if n in names:
+                    if n in _NEEDS_SHARED:
+                        self.shared_ready.wait(120.0)
+                    _compiled(n, ctx)
+        finally:
+            self.close()
+        for n in names:
+            _compiled(n, ctx)
+
+    def close(self) -> None:
+        for c in self.children:
+            c.wait()
+        if self.watcher is not None:
+            self.watcher.join()  # the pipe is at its end: the child is gone
+        for c in self.children:
+            if c.stdout is not None:
+                c.stdout.close()
+        self.children = []
+        self.watcher = None
+
+    def abandon(self) -> None:
+        """Stop children still running (this process exits without having used them: e.g. a study error)."""
+        for c in self.children:
+            if c.poll() is None:
+                c.terminate()
+        self.close()
+
+
+_STARTED: _Compiling | None = None
+
+
+@atexit.register
+def _abandon_started() -> None:
+    if _STARTED is not None:
+        _STARTED.abandon()
+
+
+def begin_compile(names: tuple[str, ...]) -> None:
+    """Start compiling the tasks ``names`` that the disk cache lacks, in child processes, before any study
+    is read (the CLI calls this first): :func:`precompile` then does this process's share and waits."""
+    global _STARTED
+    if _STARTED is None:
+        _STARTED = _Compiling(names, CTX_TYPE)
+
 
 def precompile(names: tuple[str, ...], ctx: tuple) -> None:
     """Compile the tasks ``names`` for ctx, those missing from the disk cache in parallel processes.
@@ -766,57 +916,20 @@ def precompile(names: tuple[str, ...], ctx: tuple) -> None:
     missing from the cache and there is more than one CPU, they are shared out, longest first
     to the least-loaded worker, between this process and child processes (``python -c``, same
     interpreter and environment, so the same stamped cache entries: :mod:`isocull._cache`),
-    which compile theirs into the cache; this process then loads those from it. A child that fails, for any reason, costs only its time: the
-    task is compiled here as before. ``ISOCULL_COMPILE_PROCESSES`` caps the children (0: none).
+    which compile theirs into the cache; this process then loads those from it. The first child
+    compiles the SVD helpers that all but one task link before its tasks, and this process waits
+    for them rather than compiling them again. A child that fails, for any reason, costs only its
+    time: the task is compiled here as before. ``ISOCULL_COMPILE_PROCESSES`` caps the children
+    (0: none). Started early by :func:`begin_compile`, for the same tasks and ctx type, the
+    children are those already running.
     """
-    import os
-    import pickle
-    import subprocess
-    import sys
-
+    global _STARTED
     ct = typeof(ctx)
-    sigs = {n: _ARGS[n](ct) for n in names}
-    missing = [n for n in names if (n, ct) not in _COMPILED and not _cached(n, sigs[n])]
-    try:
-        cap = int(os.environ.get("ISOCULL_COMPILE_PROCESSES", "8"))
-    except ValueError:
-        cap = 0
-    # longest task first to the least-loaded worker (this process or a child, which also pays its
-    # start-up and its own compilation of the shared helpers)
-    units = [[n] for n in missing]
-    for group in _TOGETHER:  # tasks sharing a compiled loop: one worker compiles it once
-        together = [u for u in units if u[0] in group]
-        if len(together) > 1:
-            units = [u for u in units if u[0] not in group] + [[n for n in group if [n] in together]]
-    nchild = max(0, min(len(units) - 1, (os.cpu_count() or 1) - 1, cap))
-    loads = [0.0] + [_CHILD_START_S] * nchild
-    plan: list[list[str]] = [[] for _ in loads]
-    for u in sorted(units, key=lambda u: -sum(_COMPILE_S[t] for t in u)):
-        w = min(range(len(loads)), key=lambda i: loads[i])
-        plan[w].extend(u)
-        loads[w] += sum(_COMPILE_S[t] for t in u)
-    code = ("import pickle, sys\n"
-            "from isocull.kernels import _FUNCS\n"
-            "for name, sig in pickle.loads(bytes.fromhex(sys.argv[1])):\n"
-            "    _FUNCS[name].compile(sig)\n")
-    children = []
-    for g in plan[1:]:
-        if not g:
-            continue
-        try:
-            children.append(subprocess.Popen([sys.executable, "-c", code, pickle.dumps([(n, sigs[n]) for n in g]).hex()],
-                                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                             stderr=subprocess.DEVNULL))
-        except OSError:
-            break
-    try:
-        for n in plan[0]:
-            _compiled(n, ctx)
-    finally:
-        for c in children:
-            c.wait()
-    for n in names:
-        _compiled(n, ctx)
+    started, _STARTED = _STARTED, None
+    if started is not None and started.ct != ct:
+        started.close()  # compiled for another ctx type: of no use here (not expected: CTX_TYPE)
+        started = None
+    (started or _Compiling(names, ct)).finish(names, ctx)
 
 
 def _threads() -> int:
