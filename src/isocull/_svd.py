@@ -391,6 +391,19 @@ CERT_MARGIN = 1e-10
 
 
 @njit(**_OPTS, inline="always")
+def _gram_entry(G, m, n, i, j):
+    """Entry (i, j) of the smaller Gram matrix of the leading m×n block of G: ĝ_iᵀĝ_j (columns if m ≥ n, else rows)."""
+    s = 0.0
+    if m >= n:
+        for r in range(m):
+            s += G[r, i] * G[r, j]
+    else:
+        for r in range(n):
+            s += G[i, r] * G[j, r]
+    return s
+
+
+@njit(**_OPTS, inline="always")
 def gram_diag_into(G, m, n, A):
     """The diagonal of the smaller Gram matrix of the leading m×n block of G into A: (k, min, max, trace).
 
@@ -403,13 +416,7 @@ def gram_diag_into(G, m, n, A):
     lo = math.inf
     hi = 0.0
     for i in range(k):
-        s = 0.0
-        if m >= n:
-            for r in range(m):
-                s += G[r, i] * G[r, i]
-        else:
-            for r in range(n):
-                s += G[i, r] * G[i, r]
+        s = _gram_entry(G, m, n, i, i)
         A[i, i] = s
         tr += s
         if s < lo:
@@ -424,13 +431,7 @@ def gram_offdiag_into(G, m, n, A, k):
     """The off-diagonal entries of the Gram matrix of :func:`gram_diag_into` (the rest of A[:k, :k])."""
     for i in range(k):
         for j in range(i + 1, k):
-            s = 0.0
-            if m >= n:
-                for r in range(m):
-                    s += G[r, i] * G[r, j]
-            else:
-                for r in range(n):
-                    s += G[i, r] * G[j, r]
+            s = _gram_entry(G, m, n, i, j)
             A[i, j] = s
             A[j, i] = s
 
