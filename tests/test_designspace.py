@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 
 from isocull.designspace import Axis, DesignSpace, grid_values
 from isocull.errors import ExpressionError, StudyError
-from isocull.expressions import evaluate
+from isocull.expressions import STACK, evaluate
+from isocull.kernels import advance, decode_a, decode_next, digits_of
 from isocull.robots import margin_forearm
 
 
@@ -121,3 +122,89 @@ def test_odometer_digits_equal_division(sizes, data):
         if d > d0:
             advance.py_func(sz, dig)
         assert tuple(dig) == (tuple(int(x) for x in np.unravel_index(d, sizes)) if sizes else ())
+
+
+_DERIVED_CHOICES = ["a", "2*c", "a*b", "c + d", "sqrt(abs(b)) - a", "e / 3"]
+_CONSTRAINTS = ["a + b < 3.5", "d > -1", "c * a <= 2"]
+
+
+def _sweep_decodes(n, alive, tail, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code, consts):
+    """Mismatches between kernels.decode_next over a sweep (dead designs skipped) and decode_a, design by design."""
+    p = np.empty(template.shape[0])
+    q = np.empty(template.shape[0])
+    sjv = np.empty(sj_slot.shape[0])
+    sjq = np.empty(sj_slot.shape[0])
+    stk = np.empty(STACK)
+    dig = np.empty(sizes.shape[0], dtype=np.int64)
+    digits_of(0, sizes, dig)
+    low = -1
+    bad = 0
+    for d in range(n):
+        if d > 0:
+            k = advance(sizes, dig)
+            if k < low:
+                low = k
+        if not alive[d]:
+            continue
+        ok1 = decode_next(dig, low, tail, slots, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p, sjv,
+                          stk)
+        low = sizes.shape[0]
+        ok2 = decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, q, sjq, stk)
+        for i in range(p.shape[0]):
+            if not (p[i] == q[i] or (p[i] != p[i] and q[i] != q[i])):
+                bad += 1
+        for j in range(sjv.shape[0]):
+            if not (sjv[j] == sjq[j] or (sjv[j] != sjv[j] and sjq[j] != sjq[j])):
+                bad += 1
+        if ok1 != ok2:
+            bad += 1
+    return bad
+
+
+_SWEEP_DECODES = []  # compiled on first use (not cached: it inlines the engine's decoding)
+
+
+@given(st.integers(1, 4), st.lists(st.sampled_from(_DERIVED_CHOICES), min_size=0, max_size=3),
+       st.lists(st.sampled_from(_CONSTRAINTS), max_size=2), st.integers(0, 2**32 - 1))
+def test_incremental_decode_equals_the_whole_decode(nax, derived_src, constraints, seed):
+    """The sweep's decoding (kernels.decode_next: only the last axis's value, the derived values that
+    read it and the constraints when only the last digit changed) gives every design the p, actuator
+    scales and feasibility of the whole decode, with designs skipped as dead ones are, derived chains
+    on the last axis, scale factors read from a derived slot and from the last axis, and a forward
+    reference (no split)."""
+    from numba import njit
+
+    if not _SWEEP_DECODES:
+        _SWEEP_DECODES.append(njit(error_model="numpy")(_sweep_decodes))  # as the engine: 1/0 = inf
+    rng = np.random.default_rng(seed)
+    names = ["a", "b", "c", "d"][:nax]
+    axes = [Axis.of(n, np.round(rng.uniform(-1, 2, int(rng.integers(1, 4))), 2)) for n in names]
+    free = [n for n in ("a", "b", "c", "d", "e") if n not in names]
+    derived = dict(zip(free, derived_src))
+    params = ["a", "b", "c", "d", "e", "f"]
+    fixed = {n: 1.5 for n in params if n not in names and n not in derived}
+    try:
+        ds = DesignSpace.build(axes, params, fixed, derived, constraints)
+    except (StudyError, ExpressionError):
+        return  # e.g. a derived value reading a parameter that has none
+    slots, sizes, offs, vals = ds.kernel_arrays()
+    sj_slot = np.array([ds.slots["e"], -1, ds.slots[names[-1]]], dtype=np.int64)
+    sj_fixed = np.array([1.0, 2.0, 1.0])
+    alive = rng.random(ds.size) < 0.6
+    tail = ds.code[ds.tail_pc:].copy() if ds.tail_pc >= 0 else ds.code[:0].copy()
+    for conv in (0, 1):
+        assert _SWEEP_DECODES[0](ds.size, alive, tail, slots, sizes, offs, vals, ds.template, sj_slot, sj_fixed, conv,
+                                 ds.code, ds.consts) == 0
+    forward = any(k in derived and free.index(k) >= free.index(t) for t, src in derived.items() for k in free
+                  if k in src.replace("sqrt", "").replace("abs", ""))
+    assert (ds.tail_pc == -1) == forward
+
+
+def test_tail_split_keeps_the_order_and_refuses_forward_references():
+    from isocull.designspace import tail_split
+
+    d = (("l4", "L*l6"), ("eta2", "eta1"), ("l8", "L*l1"), ("x", "2*eta2"))
+    assert tail_split(d, "eta1") == ([("l4", "L*l6"), ("l8", "L*l1")], [("eta2", "eta1"), ("x", "2*eta2")])
+    assert tail_split((("a", "b"), ("b", "eta")), "eta") is None  # a reads b before it is assigned
+    assert tail_split((("a", "a + 1"),), "eta") is None
+    assert tail_split((), "eta") == ([], [])

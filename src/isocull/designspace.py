@@ -71,6 +71,37 @@ class Axis:
         return int(self.values.size)
 
 
+def tail_split(derived: tuple[tuple[str, str], ...], last: str) -> tuple[list, list] | None:
+    """(rest, tail): the derived assignments that do not and that do read the last axis ``last``.
+
+    Consecutive designs of a sweep differ mostly in the last axis (it varies fastest), and the
+    rest's values depend only on the other axes and the fixed parameters, so a sweep recomputes
+    only the last axis's value, the tail and the constraints while the other digits stay
+    (:func:`isocull.kernels.decode_next`). The rest then the tail is an order the assignments may
+    run in, as none of the rest reads a tail value. None when an assignment reads a derived value
+    not assigned before it (itself or a later one): in the full program it reads the template's
+    NaN, and reusing the last design's values would not.
+    """
+    import ast
+
+    assigned: set[str] = set()
+    names_of = {n: {x.id for x in ast.walk(ast.parse(src.strip(), mode="eval")) if isinstance(x, ast.Name)}
+                for n, src in derived}
+    dependent = {last}
+    rest, tail = [], []
+    for n, src in derived:
+        reads = names_of[n]
+        if any(r in names_of and r not in assigned for r in reads):
+            return None
+        assigned.add(n)
+        if reads & dependent:
+            dependent.add(n)
+            tail.append((n, src))
+        else:
+            rest.append((n, src))
+    return rest, tail
+
+
 @dataclass(frozen=True)
 class DesignSpace:
     """A product of axes with ties, derived values and constraints, indexed lazily.
@@ -90,6 +121,9 @@ class DesignSpace:
     constraints: tuple[str, ...] = ()
     code: NDArray[np.int64] = field(default_factory=lambda: np.zeros(1, dtype=np.int64), repr=False)
     consts: NDArray[np.float64] = field(default_factory=lambda: np.zeros(1), repr=False)
+    #: Where the program's part that depends on the last (fastest) axis begins (−1: none can be
+    #: split off): the derived values that read it, then every constraint (:func:`tail_split`).
+    tail_pc: int = -1
 
     @classmethod
     def build(
@@ -134,13 +168,21 @@ class DesignSpace:
             if math.isnan(v):
                 raise StudyError(f"robot_parameters.{n}", v, "must be a number")
             template[slots[n]] = float(v)
-        code, consts = compile_program(list(derived.items()), list(constraints), slots)
+        code, consts = compile_program(list(derived.items()), list(constraints), slots)  # validates
+        tail_pc = -1
+        order = tail_split(tuple(derived.items()), axes[-1].name)
+        if order is not None:
+            rest, tail = order
+            pcs: list[int] = []
+            code, consts = compile_program([*rest, *tail], list(constraints), slots, pcs)
+            tail_pc = pcs[len(rest)]
         missing = [
             n for n in parameters if n not in seen and n not in derived and math.isnan(template[slots[n]])
         ]
         if missing:
             raise StudyError("robot_parameters", sorted(missing), "parameters without a value, axis or derivation")
-        return cls(tuple(axes), dict(slots), template, tuple(derived.items()), tuple(constraints), code, consts)
+        return cls(tuple(axes), dict(slots), template, tuple(derived.items()), tuple(constraints), code, consts,
+                   tail_pc)
 
     # -- sizes and indexing -------------------------------------------------
     @property

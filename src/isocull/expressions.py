@@ -155,12 +155,16 @@ _BIN_OPS = (4, 5, 6, 7)
 
 
 def compile_program(
-    derived: Sequence[tuple[str, str]], constraints: Sequence[str], slots: Mapping[str, int]
+    derived: Sequence[tuple[str, str]], constraints: Sequence[str], slots: Mapping[str, int],
+    pcs: list[int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Compile derived assignments (in order) and constraints to (code int64[:], consts float64[:]).
 
     The program stores each derived value into its slot, then clears the feasibility
     flag if a constraint is false (NaN compares false, so a NaN makes a design infeasible).
+    ``pcs``, if given, receives the code offset where each derived assignment starts and then
+    where the constraints start: the program from such an offset on is a program too (the
+    constants are indexed in the one ``consts`` array).
     """
     code: list[int] = []
     consts: list[float] = []
@@ -241,6 +245,8 @@ def compile_program(
         return slots[node.id] if isinstance(node, ast.Name) and node.id in slots else None
 
     for name, src in derived:
+        if pcs is not None:
+            pcs.append(len(code))
         tree = parse(src, f"design.derived.{name}", False)
         if slot(tree) is not None:
             code.extend((_COPY, slot(tree), slots[name]))
@@ -251,6 +257,8 @@ def compile_program(
             emit(tree)
             code.extend((_STORE, slots[name]))
             push(-1)
+    if pcs is not None:
+        pcs.append(len(code))
     for i, src in enumerate(constraints):
         emit(parse(src, f"design.constraints[{i}]", True))
         code.append(_CHECK)

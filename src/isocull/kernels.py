@@ -75,7 +75,7 @@ INDEX_INVCOND = 1
 INDEX_INERTIA = 2
 
 # iparams layout
-I_CONV, I_M, I_N, I_INDEX, I_AUG, I_ROTCOL, I_SCALED, I_DIAG, I_FRAME, I_CERT = range(10)
+I_CONV, I_M, I_N, I_INDEX, I_AUG, I_ROTCOL, I_SCALED, I_DIAG, I_FRAME, I_CERT, I_TAIL = range(11)
 FRAME_BASE, FRAME_PLANAR, FRAME_SPATIAL = 0, 1, 2
 
 _F32_INF = np.float32(np.inf)
@@ -160,14 +160,15 @@ def digits_of(d, sizes, dig):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def advance(sizes, dig):
-    """dig += 1: the digits of the next design."""
+    """dig += 1: the digits of the next design; returns the first digit that changed (−1: all wrapped)."""
     k = sizes.shape[0] - 1
     while k >= 0:
         dig[k] += 1
         if dig[k] < sizes[k]:
-            return
+            return k
         dig[k] = 0
         k -= 1
+    return k
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -178,6 +179,38 @@ def decode_digits(dig, slots, offs, vals, template, sj_slot, sj_fixed, conv, cod
     for k in range(slots.shape[0]):
         p[slots[k]] = vals[offs[k] + dig[k]]
     return _derive(sj_slot, sj_fixed, conv, code, consts, p, sjv, stk)
+
+@njit(cache=True, error_model="numpy", inline="always")
+def decode_next(dig, low, tail, slots, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p, sjv, stk):
+    """:func:`decode_digits`, or only its last axis's part when that is all that changed.
+
+    ``low`` is the first digit changed since p, sjv were last decoded (−1 before the first);
+    ``tail`` the program from the derived values that read the last axis on, with every
+    constraint (:attr:`isocull.designspace.DesignSpace.tail_pc`; an empty array: no split). When
+    only the last digit changed, the other parameters in p are this design's already (p is read
+    only by a robot kernel), so the last axis's value and ``tail`` give the same p, sjv and
+    feasibility as the whole decode, in a third of the time (Table 5.5: 58 → 17 ns).
+    """
+    last = slots.shape[0] - 1
+    if tail.shape[0] == 0 or low < last:
+        return decode_digits(dig, slots, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p, sjv, stk)
+    p[slots[last]] = vals[offs[last] + dig[last]]
+    ok = run_program(tail, consts, p, stk)
+    for j in range(sj_slot.shape[0]):
+        if sj_slot[j] >= 0:  # the fixed ones are as the whole decode left them
+            s = p[sj_slot[j]]
+            sjv[j] = s if conv == 0 else 1.0 / s
+    return ok
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def tail_program(code, ip):
+    """The tail of the design's program (:func:`decode_next`), thread-local; empty if it has none."""
+    t = ip[I_TAIL]
+    if t < 0:
+        return code[:0].copy()
+    return code[t:].copy()
+
 
 @njit(cache=True, error_model="numpy")
 def decode(d, ctx, p, sjv, stk):
@@ -570,16 +603,22 @@ def _sweep_chunk(mk, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
     bidx = -1
     dig = np.empty(sizes.shape[0], dtype=np.int64)
     digits_of(d0, sizes, dig)
+    tail = tail_program(code_, ip)
+    low = -1  # the first digit changed since the last decode (-1: none yet)
+    nax = sizes.shape[0]
     for d in range(d0, d1):
         if d > d0:
-            advance(sizes, dig)
+            k = advance(sizes, dig)
+            if k < low:
+                low = k
         e = d - base
         if alive[e] == 0:
             continue
         present += 1
         if d == inc:
             continue
-        decode_digits(dig, slots, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
+        decode_next(dig, low, tail, slots, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
+        low = nax
         u = ub[e]
         l = lb[e] if kind == INDEX_GII else np.float32(0.0)
         dead = False
@@ -640,10 +679,15 @@ def _alive_chunk(d0, d1, ctx, alive, base):
     slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
     dig = np.empty(sizes.shape[0], dtype=np.int64)
     digits_of(d0, sizes, dig)
+    tail = tail_program(code_, ip)
+    low = -1
+    nax = sizes.shape[0]
     for d in range(d0, d1):
         if d > d0:
-            advance(sizes, dig)
-        ok = decode_digits(dig, slots, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
+            low = advance(sizes, dig)  # decoded every design: what changed since the last one
+        ok = decode_next(dig, low, tail, slots, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv,
+                         stk)
+        low = nax
         alive[d - base] = 1 if ok else 0
         if ok:
             cnt += 1

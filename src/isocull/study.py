@@ -435,7 +435,7 @@ class Problem:
             raise StudyError("augmented", True, "s'' (5.29) applies to local (minimax) indices, not the GII")
         d_slots, sizes, offs, vals = design.kernel_arrays()
         ip = np.array([int(conv), m, n, kind, int(study.augmented), rot_col, scaled, diagonal, frame,
-                       int(study.search.certificates)], dtype=np.int64)
+                       int(study.search.certificates), design.tail_pc], dtype=np.int64)
         ctx = (
             d_slots, sizes, offs, vals,
             np.ascontiguousarray(design.template),

@@ -10,7 +10,8 @@ A matrix kernel is a Numba ``@njit`` function::
     kernel(p: float64[:], x: float64[:], out: float64[:, :]) -> float
 
 ``p`` is the parameter vector laid out as ``parameters`` (plus, after it, any
-scaling design variables, which the kernel ignores), ``x`` the pose laid out as
+scaling design variables, which the kernel ignores; read only: a design sweep keeps the values
+that did not change from one design to the next in it), ``x`` the pose laid out as
 ``pose``, followed by the columns named in ``pose_extra`` if the robot declares them:
 values its classmethod ``prepare_poses(points) -> (M, e) array`` computes once per workspace
 (e.g. a platform's rotation matrix from its angles), so the kernel need not recompute them
