@@ -155,3 +155,18 @@ def test_column_norms_cull_before_the_gram_matrix():
     assert gram_diag_into(H, 5, 6, A)[0] == 5 and np.allclose(np.diag(A)[:5], (H[:5, :6] ** 2).sum(1))
     cut, exact_bound = _cull_and_exact(H, 6, 6, np.float32(np.inf), np.float32(0.0), 0.01)
     assert cut and exact_bound < 0.01
+
+
+def test_a_singular_pose_is_not_certified_against_a_zero_minimum():
+    """With the running σ_min at 0 (a singular pose seen), another exactly singular pose must reach the
+    exact path: it ties x̲, and ties go to the smaller pose index. A regular one is still certified."""
+    from isocull.kernels import certify_pose
+
+    rng = np.random.default_rng(2)
+    H = np.zeros((MAX_DIM, MAX_DIM))
+    H[:6, :6] = np.linalg.qr(rng.standard_normal((6, 6)))[0] * 2.0  # σ = 2, 2, …
+    A, W = np.zeros((MAX_DIM, MAX_DIM)), np.zeros((MAX_DIM, MAX_DIM))
+    d1, d2 = np.zeros(MAX_DIM), np.zeros(MAX_DIM)
+    assert certify_pose(H, 6, 6, 0.0, 10.0, A, W, d1, d2)
+    H[:6, 3] = 0.0  # σ_min = 0 exactly
+    assert not certify_pose(H, 6, 6, 0.0, 10.0, A, W, d1, d2)

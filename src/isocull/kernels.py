@@ -378,12 +378,12 @@ def certify_pose(H, m, n, lo, hi, A, W, D1, D2):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _certify_pose(H, m, n, lo, hi, A, W, D1, D2):
+    # both sides always: with lo = 0 a pose must still show σ_min > 0 (A − mg·I positive definite), or a
+    # singular pose of smaller index could tie x̲ and be skipped (the exact path breaks ties by index)
     k, tr = gram_into(H, m, n, A)
     mg = CERT_MARGIN * tr
     shi = hi * hi * (1.0 - 1e-12) - mg
-    if lo > 0.0:
-        return shifted_pd_both(A, k, lo * lo * (1.0 + 1e-12) + mg, shi, W, D1, D2)
-    return shifted_pd(A, k, shi, True, W, D1)
+    return shifted_pd_both(A, k, lo * lo * (1.0 + 1e-12) + mg, shi, W, D1, D2)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
