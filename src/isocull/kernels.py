@@ -823,14 +823,13 @@ _CHILD_CODE = ("import pickle, sys\n"
                "from isocull import kernels\n"
                "shared, tasks = pickle.loads(bytes.fromhex(sys.argv[1]))\n"
                "for name, sig in shared:\n"
-               "    kernels._shared_func(name).compile(sig)\n"
+               "    kernels._SHARED_FUNCS[name].compile(sig)\n"
                "print('shared', flush=True)\n"
                "for name, sig in tasks:\n"
                "    kernels._FUNCS[name].compile(sig)\n")
 
 
-def _shared_func(name: str):
-    return extreme_sv if name == "extreme_sv" else globals()[name]
+_SHARED_FUNCS = {"extreme_sv": extreme_sv, "_scratch": _scratch}
 
 
 def _plan(missing: list[str], max_children: int) -> list[list[str]]:
