@@ -101,7 +101,12 @@ def test_waiting_for_the_helper_child_ends_when_it_reports_or_fails():
         state.children = [c]
         state.watcher = threading.Thread(target=state._watch, args=(c,), daemon=True)
         state.watcher.start()
-        assert state.shared_ready.wait(20.0)
-        assert (c.poll() is None) == reports  # reported while still running, or the child had ended
-        state.abandon()  # a running child is stopped, its pipe closed
+        try:
+            assert state.shared_ready.wait(20.0)
+            if reports:  # reported while still running (it sleeps 30 s)
+                assert c.poll() is None
+            else:  # the pipe reached its end because the child exited; reaping it may lag the EOF
+                assert c.wait(timeout=20.0) == 3
+        finally:
+            state.abandon()  # a running child is stopped, its pipe closed (also when an assert failed)
         assert c.returncode is not None and c.stdout.closed and state.children == []
