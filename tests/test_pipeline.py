@@ -6,10 +6,10 @@ import re
 
 import numpy as np
 from numba import njit
-from numba.core import ir_utils
+from numba.core import ir, ir_utils
 from numba.core.compiler import Compiler, CompilerBase, DefaultPassBuilder
 from numba.core.compiler_machinery import FunctionPass, register_pass
-from numba.core.typed_passes import NopythonTypeInference
+from numba.core.typed_passes import PreLowerStripPhis
 
 from isocull import _pipeline
 from isocull._pipeline import EnginePipeline
@@ -73,11 +73,11 @@ class _NumbaSimplify(FunctionPass):
 
 
 class _Reference(CompilerBase):
-    """Numba's default pipeline with its own simplify after type inference (what EnginePipeline replaces)."""
+    """Numba's default pipeline with its own simplify where EnginePipeline runs its own (after the phis are stripped)."""
 
     def define_pipelines(self):
         pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
-        pm.add_pass_after(_CompareCopyPropagation, NopythonTypeInference)
+        pm.add_pass_after(_CompareCopyPropagation, PreLowerStripPhis)
         pm.add_pass_after(_NumbaSimplify, _CompareCopyPropagation)
         pm.finalize()
         return [pm]
@@ -124,3 +124,63 @@ def test_block_copier_is_restored_and_falls_back():
             assert inline_closurecall.copy is sentinel
     finally:
         inline_closurecall.copy = copy
+
+
+@njit(inline="always")
+def _column_sq(a, m, n, i):
+    s = 0.0
+    if m >= n:
+        for r in range(m):
+            s += a[r, i] * a[r, i]
+    else:
+        for r in range(n):
+            s += a[i, r] * a[i, r]
+    return s
+
+
+@njit(inline="always")
+def _column_sqs(a, m, n, out):
+    k = n if m >= n else m
+    tot = 0.0
+    for i in range(k):
+        s = _column_sq(a, m, n, i)  # the accumulator starts again at 0 for every column
+        out[i] = s
+        tot += s
+    return tot
+
+
+def _constant_sizes(a, out):
+    return _column_sqs(a, 4, 4, out)  # constant sizes: the branches fold and their blocks merge
+
+
+def test_simplification_after_the_phis_are_gone():
+    """Copy propagation with Numba's simplify_CFG on SSA phis miscompiled this (each entry the running sum).
+
+    The shape of ``isocull._svd.gram_diag_into`` called with literal sizes, as the certificates call it for
+    6 × 6; the old pass placement gave out = [c0, c0 + c1, c0 + c1 + c2, …] for column sums of squares c.
+    """
+    a = np.random.default_rng(3).standard_normal((4, 4))
+    want = (a * a).sum(axis=0)
+    for pipeline in (EnginePipeline, Compiler):
+        out = np.zeros(4)
+        tot = njit(pipeline_class=pipeline)(_constant_sizes)(a, out)
+        np.testing.assert_allclose(out, want, rtol=1e-14)
+        assert abs(tot - want.sum()) < 1e-12
+
+
+def test_copy_propagation_sees_no_phi_nodes():
+    seen = []
+
+    class Probe(_pipeline.CopyPropagation):
+        def run_pass(self, state):
+            seen.append(sum(isinstance(st, ir.Assign) and isinstance(st.value, ir.Expr) and st.value.op == "phi"
+                            for blk in state.func_ir.blocks.values() for st in blk.body))
+            return super().run_pass(state)
+
+    original = _pipeline.CopyPropagation
+    _pipeline.CopyPropagation = register_pass(mutates_CFG=True, analysis_only=False)(Probe)
+    try:
+        njit(pipeline_class=EnginePipeline)(_constant_sizes)(np.ones((4, 4)), np.zeros(4))
+    finally:
+        _pipeline.CopyPropagation = original
+    assert seen == [0]  # it ran once, after Numba turned the phis back into assignments

@@ -6,8 +6,8 @@ binding is an atomic reference-count increment and decrement per pair (measured:
 per pair on the five-bar study, ≈ 25 atomic operations per pair). Numba's parallel pipeline
 removes those copies (copy propagation and dead-code removal, :func:`numba.core.ir_utils.simplify`)
 but also runs its parfor passes, whose cost grows superlinearly with the loop body (2.5 minutes
-for the first compile). This pipeline runs the one simplification after type inference and
-nothing else.
+for the first compile). This pipeline runs the one simplification after type inference (once
+Numba has stripped the SSA phi nodes: :class:`EnginePipeline`) and nothing else.
 
 Two of Numba's IR passes cost the engine's first compile more than they need to, and this
 pipeline runs versions of them with the same output and without their quadratic copying: the
@@ -26,7 +26,7 @@ import copy
 from numba.core import inline_closurecall, ir, ir_utils
 from numba.core.compiler import CompilerBase, DefaultPassBuilder
 from numba.core.compiler_machinery import FunctionPass, register_pass
-from numba.core.typed_passes import NopythonTypeInference
+from numba.core.typed_passes import NopythonTypeInference, PreLowerStripPhis
 from numba.core.untyped_passes import InlineInlinables
 
 __all__ = ["EnginePipeline"]
@@ -42,6 +42,9 @@ class CopyPropagation(FunctionPass):
         FunctionPass.__init__(self)
 
     def run_pass(self, state):
+        if any(isinstance(st, ir.Assign) and isinstance(st.value, ir.Expr) and st.value.op == "phi"
+               for blk in state.func_ir.blocks.values() for st in blk.body):
+            PreLowerStripPhis().run_pass(state)  # simplify is not phi-aware: see EnginePipeline
         simplify(state.func_ir, state.typemap, state.calltypes, state.metadata)
         return True
 
@@ -136,13 +139,23 @@ class InlineHelpers(InlineInlinables):
 
 
 class EnginePipeline(CompilerBase):
-    """Numba's nopython pipeline with :class:`InlineHelpers` and :class:`CopyPropagation` after type inference."""
+    """Numba's nopython pipeline with :class:`InlineHelpers`, and :class:`CopyPropagation` after type inference.
+
+    The simplification runs after Numba has turned the SSA form's phi nodes back into assignments
+    (``PreLowerStripPhis``, the pass after type inference), as in Numba's parallel pipeline. Run on
+    the SSA form it miscompiles: ``simplify_CFG`` merges blocks without updating the phis that name
+    them, and the stripped phis then lose the assignment on the merged edge (found 2026-12-17: an
+    accumulator that is reset per outer iteration, ``s = 0.0`` before an inner loop, kept its
+    value from the previous iteration once constant sizes let the blocks merge;
+    ``tests/test_pipeline.py``). :class:`CopyPropagation` strips phis itself if it ever sees any.
+    """
 
     def define_pipelines(self):
         pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
         for i, (cls, desc) in enumerate(pm.passes):
             if cls is InlineInlinables:
                 pm.passes[i] = (InlineHelpers, desc)
-        pm.add_pass_after(CopyPropagation, NopythonTypeInference)
+        after = PreLowerStripPhis if any(cls is PreLowerStripPhis for cls, _ in pm.passes) else NopythonTypeInference
+        pm.add_pass_after(CopyPropagation, after)
         pm.finalize()
         return [pm]
