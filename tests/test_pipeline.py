@@ -13,6 +13,7 @@ from numba.core.typed_passes import PreLowerStripPhis
 
 from isocull import _pipeline
 from isocull._pipeline import EnginePipeline
+from isocull._svd import gram_diag_into
 
 
 @njit(inline="always")
@@ -126,45 +127,23 @@ def test_block_copier_is_restored_and_falls_back():
         inline_closurecall.copy = copy
 
 
-@njit(inline="always")
-def _column_sq(a, m, n, i):
-    s = 0.0
-    if m >= n:
-        for r in range(m):
-            s += a[r, i] * a[r, i]
-    else:
-        for r in range(n):
-            s += a[i, r] * a[i, r]
-    return s
-
-
-@njit(inline="always")
-def _column_sqs(a, m, n, out):
-    k = n if m >= n else m
-    tot = 0.0
-    for i in range(k):
-        s = _column_sq(a, m, n, i)  # the accumulator starts again at 0 for every column
-        out[i] = s
-        tot += s
-    return tot
-
-
 def _constant_sizes(a, out):
-    return _column_sqs(a, 4, 4, out)  # constant sizes: the branches fold and their blocks merge
+    k, _lo, _hi, tot = gram_diag_into(a, 4, 4, out)  # constant sizes: the branches fold and their blocks merge
+    return tot
 
 
 def test_simplification_after_the_phis_are_gone():
     """Copy propagation with Numba's simplify_CFG on SSA phis miscompiled this (each entry the running sum).
 
-    The shape of ``isocull._svd.gram_diag_into`` called with literal sizes, as the certificates call it for
-    6 × 6; the old pass placement gave out = [c0, c0 + c1, c0 + c1 + c2, …] for column sums of squares c.
+    ``isocull._svd.gram_diag_into`` called with literal sizes, as the certificates call it for 6 × 6; the
+    old pass placement gave the diagonal [c0, c0 + c1, c0 + c1 + c2, …] for column sums of squares c.
     """
     a = np.random.default_rng(3).standard_normal((4, 4))
     want = (a * a).sum(axis=0)
     for pipeline in (EnginePipeline, Compiler):
-        out = np.zeros(4)
+        out = np.zeros((4, 4))
         tot = njit(pipeline_class=pipeline)(_constant_sizes)(a, out)
-        np.testing.assert_allclose(out, want, rtol=1e-14)
+        np.testing.assert_allclose(np.diag(out), want, rtol=1e-14)
         assert abs(tot - want.sum()) < 1e-12
 
 
@@ -180,7 +159,7 @@ def test_copy_propagation_sees_no_phi_nodes():
     original = _pipeline.CopyPropagation
     _pipeline.CopyPropagation = register_pass(mutates_CFG=True, analysis_only=False)(Probe)
     try:
-        njit(pipeline_class=EnginePipeline)(_constant_sizes)(np.ones((4, 4)), np.zeros(4))
+        njit(pipeline_class=EnginePipeline)(_constant_sizes)(np.ones((4, 4)), np.zeros((4, 4)))
     finally:
         _pipeline.CopyPropagation = original
     assert seen == [0]  # it ran once, after Numba turned the phis back into assignments
