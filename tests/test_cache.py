@@ -75,13 +75,21 @@ def test_every_problem_has_the_static_ctx_type():
 
 
 def test_compile_plan_shares_the_tasks_out():
-    """Longest first to the least-loaded worker; the workspace and exhaustive tasks (one compiled loop)
-    together; nothing for children when one task is missing or no child may run."""
+    """Longest first to the least-loaded worker, counting when each starts (a child after its start-up
+    and shared helpers, this process after building the problem); the workspace and exhaustive tasks
+    (one compiled loop) together; nothing for children when one task is missing or no child may run."""
     import isocull.kernels as K
 
-    assert K._plan(list(K.CULLING_TASKS), 1) == [["sweep_chunk", "alive_chunk"], ["ws_piece"]]
-    assert K._plan(list(K.ALL_TASKS), 1) == [["sweep_chunk", "alive_chunk"], ["ws_piece", "exhaustive_chunk"]]
-    assert K._plan(list(K.ALL_TASKS), 3) == [["sweep_chunk"], ["ws_piece", "exhaustive_chunk"], ["alive_chunk"]]
+    C = K._COMPILE_S
+    assert C["sweep_chunk"] > C["ws_piece"] > C["alive_chunk"] and C["ws_piece"] + C["exhaustive_chunk"] > C["sweep_chunk"]
+    # a child that starts late (the general SVD paths first) gets the workspace task only
+    assert K._plan(list(K.CULLING_TASKS), 1, 3.0) == [["sweep_chunk", "alive_chunk"], ["ws_piece"]]
+    # one that starts early (2 × 2: a closed form) gets the feasibility task as well
+    assert K._plan(list(K.CULLING_TASKS), 1, 0.7) == [["sweep_chunk"], ["ws_piece", "alive_chunk"]]
+    # this process starting later than the child: the longest task goes to the child
+    assert K._plan(list(K.CULLING_TASKS), 1, 0.7, 1.5) == [["ws_piece", "alive_chunk"], ["sweep_chunk"]]
+    assert K._plan(list(K.ALL_TASKS), 1, 0.7) == [["ws_piece", "exhaustive_chunk", "alive_chunk"], ["sweep_chunk"]]
+    assert K._plan(list(K.ALL_TASKS), 3, 0.7) == [["ws_piece", "exhaustive_chunk"], ["sweep_chunk"], ["alive_chunk"]]
     assert K._plan(list(K.CULLING_TASKS), 0) == [["sweep_chunk", "ws_piece", "alive_chunk"]]
     assert K._plan(["ws_piece"], 4) == [["ws_piece"]] and K._plan([], 4) == [[]]
 

@@ -163,3 +163,48 @@ def test_copy_propagation_sees_no_phi_nodes():
     finally:
         _pipeline.CopyPropagation = original
     assert seen == [0]  # it ran once, after Numba turned the phis back into assignments
+
+
+# -- the matrix shape as a compile-time constant (BindShape) ---------------------------------------
+
+@njit(inline="always")
+def _by_shape(m, n):
+    if m == 2 and n == 2:
+        return _marker_2x2(1.0)
+    if m >= 4 and n >= 4:
+        return _marker_big(1.0)
+    return -1.0
+
+
+@njit
+def _marker_2x2(x):
+    return x + 2.0
+
+
+@njit
+def _marker_big(x):
+    return x + 4.0
+
+
+def _shape_task(sh, x):
+    m = sh.m
+    n = sh.n
+    return _by_shape(m, n) + x * m + n
+
+
+def test_the_shape_is_a_constant_and_other_shapes_code_is_compiled_out():
+    """In the engine's pipeline a task compiled for Shape(m, n) keeps only that shape's branches: the
+    other shapes' callees are not even typed (so not compiled). Outside it, sh.m / sh.n are constants too."""
+    from numba import typeof, types
+
+    from isocull._pipeline import Shape
+
+    ours = njit(pipeline_class=EnginePipeline)(_shape_task)
+    plain = njit(_shape_task)
+    for m, n, want in ((2, 2, 3.0), (6, 6, 5.0), (3, 3, -1.0), (6, 5, 5.0)):
+        sh = Shape(m, n)
+        for f in (ours, plain):
+            assert f(sh, 0.5) == want + 0.5 * m + n, (m, n)
+        llvm = ours.inspect_llvm((typeof(sh), types.float64))
+        assert ("_marker_2x2" in llvm) == ((m, n) == (2, 2)), (m, n)
+        assert ("_marker_big" in llvm) == (m >= 4 and n >= 4), (m, n)

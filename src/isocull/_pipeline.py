@@ -23,13 +23,100 @@ from __future__ import annotations
 import contextlib
 import copy
 
-from numba.core import inline_closurecall, ir, ir_utils
+from dataclasses import dataclass
+
+from numba.core import inline_closurecall, ir, ir_utils, types
 from numba.core.compiler import CompilerBase, DefaultPassBuilder
 from numba.core.compiler_machinery import FunctionPass, register_pass
 from numba.core.typed_passes import NopythonTypeInference, PreLowerStripPhis
-from numba.core.untyped_passes import InlineInlinables
+from numba.core.untyped_passes import InlineInlinables, IRProcessing
+from numba.extending import NativeValue, models, overload_attribute, register_model, typeof_impl, unbox
 
-__all__ = ["EnginePipeline"]
+__all__ = ["EnginePipeline", "Shape", "ShapeType"]
+
+
+# -- the matrix shape as a compile-time constant ------------------------------------------------
+#
+# The engine's tasks are compiled once per design-matrix shape (m × n): a task's first argument is a
+# Shape, whose Numba type carries m and n, and :class:`BindShape` turns ``sh.m`` / ``sh.n`` into
+# constants before Numba prunes dead branches. Every branch on the shape in the task and in the
+# helpers inlined into it (``if m == 2 and n == 2``, ``if m >= n``, the certificates' ``m >= 4``) is
+# then decided at compile time: a task holds only its shape's code paths (the other shapes' closed
+# forms, transposes and certificates are neither typed nor lowered), and LLVM sees constant loop
+# bounds everywhere (a 6 × 6 Gram matrix is unrolled as before, without a hand-written 6 × 6 copy).
+
+
+@dataclass(frozen=True)
+class Shape:
+    """The shape (m rows, n columns) of a design matrix, passed to the engine's tasks (its type is the constant)."""
+
+    m: int
+    n: int
+
+
+class ShapeType(types.Type):
+    """Numba type of a :class:`Shape`: the values themselves (a task compiled for it knows m and n)."""
+
+    def __init__(self, m: int, n: int) -> None:
+        self.m = int(m)
+        self.n = int(n)
+        super().__init__(name=f"Shape({self.m}, {self.n})")
+
+
+@typeof_impl.register(Shape)
+def _typeof_shape(val, c):
+    return ShapeType(val.m, val.n)
+
+
+register_model(ShapeType)(models.OpaqueModel)
+
+
+@unbox(ShapeType)
+def _unbox_shape(typ, obj, c):
+    return NativeValue(c.context.get_dummy_value())  # nothing at run time: the type is the value
+
+
+def _shape_attribute(name):
+    def typer(sh):
+        v = getattr(sh, name)
+        return lambda sh: v
+
+    overload_attribute(ShapeType, name)(typer)
+
+
+for _a in ("m", "n"):  # sh.m, sh.n outside the engine's pipeline (and in its own, before BindShape): constants
+    _shape_attribute(_a)
+
+
+@register_pass(mutates_CFG=False, analysis_only=False)
+class BindShape(FunctionPass):
+    """``sh.m`` / ``sh.n`` of a :class:`ShapeType` argument become constants, before the dead-branch pruning.
+
+    Numba prunes a branch whose condition compares constants (:func:`numba.core.analysis.dead_branch_prune`,
+    which follows assignments back to a constant); an argument's value is not one, even when its type
+    determines it. With the shape read as constants at the top of a task, the pruning after the helpers
+    are inlined removes every branch on the shape in them as well.
+    """
+
+    _name = "isocull_bind_shape"
+
+    def __init__(self):
+        FunctionPass.__init__(self)
+
+    def run_pass(self, state):
+        func_ir = state.func_ir
+        changed = False
+        for blk in func_ir.blocks.values():
+            for st in blk.body:
+                if not (isinstance(st, ir.Assign) and isinstance(st.value, ir.Expr) and st.value.op == "getattr"
+                        and st.value.attr in ("m", "n")):
+                    continue
+                d = ir_utils.guard(ir_utils.get_definition, func_ir, st.value.value)
+                if isinstance(d, ir.Arg) and isinstance(state.args[d.index], ShapeType):
+                    st.value = ir.Const(getattr(state.args[d.index], st.value.attr), st.value.loc)
+                    func_ir._definitions[st.target.name] = [st.value]
+                    changed = True
+        return changed
 
 
 @register_pass(mutates_CFG=True, analysis_only=False)
@@ -139,7 +226,7 @@ class InlineHelpers(InlineInlinables):
 
 
 class EnginePipeline(CompilerBase):
-    """Numba's nopython pipeline with :class:`InlineHelpers`, and :class:`CopyPropagation` after type inference.
+    """Numba's nopython pipeline with :class:`BindShape`, :class:`InlineHelpers`, and :class:`CopyPropagation` after type inference.
 
     The simplification runs after Numba has turned the SSA form's phi nodes back into assignments
     (``PreLowerStripPhis``, the pass after type inference), as in Numba's parallel pipeline. Run on
@@ -157,5 +244,6 @@ class EnginePipeline(CompilerBase):
                 pm.passes[i] = (InlineHelpers, desc)
         after = PreLowerStripPhis if any(cls is PreLowerStripPhis for cls, _ in pm.passes) else NopythonTypeInference
         pm.add_pass_after(CopyPropagation, after)
+        pm.add_pass_after(BindShape, IRProcessing)
         pm.finalize()
         return [pm]

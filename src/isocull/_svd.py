@@ -4,7 +4,7 @@ Only the two extreme singular values are needed by the GII (3.6) and by the
 culling bounds (5.6)/(5.11), so nothing else is computed.
 
 * 2×2: closed form. σ_max = Q + R with Q = ½‖(a+d, c−b)‖, R = ½‖(a−d, c+b)‖, and
-  σ_min = |det G| / σ_max (no cancellation in Q − R).
+  σ_min = |det G| / σ_max (no cancellation in Q − R); for extreme magnitudes, of G / max|g_ij|.
 * 3×3: the trigonometric closed form for the eigenvalues of GᵀG, with
   σ_min = |det G| / √(λ₁λ₂) so that σ_min keeps its relative accuracy.
 * general m×n, min(m, n) ≤ 8: the smaller Gram matrix is reduced to tridiagonal
@@ -344,21 +344,39 @@ def _scaled_general(G, m, n, A, diag, off) -> tuple[float, float]:
 
 @njit(**_OPTS)
 def extreme_sv(G, m, n, A, diag, off) -> tuple[float, float]:
+    """σ_min, σ_max of the leading m×n block of G (finite entries assumed): :func:`extreme_sv_of`, compiled once."""
+    return extreme_sv_of(G, m, n, A, diag, off)
+
+
+@njit(**_OPTS, inline="always")
+def extreme_sv_of(G, m, n, A, diag, off) -> tuple[float, float]:
     """σ_min, σ_max of the leading m×n block of G (finite entries assumed).
 
-    2×2 and 3×3 use closed forms; anything they cannot do to full accuracy (repeated
-    singular values in 3×3, extreme magnitudes) falls back to the general path.
+    2×2 and 3×3 use closed forms (2×2 of G / max|g_ij| at extreme magnitudes); anything
+    the 3×3 one cannot do to full accuracy (repeated singular values, extreme magnitudes)
+    falls back to the general path. Inlined
+    (the engine's tasks, whose m and n are constants, keep only their shape's branch);
+    :func:`extreme_sv` is the same, compiled once for any shape.
     """
+    # the compiled paths take the shape as typed values, not as the caller's constants (which Numba would
+    # type as literals and compile those paths again for each shape): one compiled copy serves all
+    mi = np.int64(m)
+    ni = np.int64(n)
     if m == 2 and n == 2:
         s0, s1 = sv_2x2(G[0, 0], G[0, 1], G[1, 0], G[1, 1])
         if s1 > 1e-150 and s1 < 1e150:
             return s0, s1
-        return _scaled_general(G, m, n, A, diag, off)  # m, n, not literals: one compiled fallback
+        # extreme magnitudes (the squares could under/overflow): the closed form of G / max|g_ij|
+        mx = max(max(abs(G[0, 0]), abs(G[0, 1])), max(abs(G[1, 0]), abs(G[1, 1])))
+        if mx == 0.0:
+            return 0.0, 0.0
+        s0, s1 = sv_2x2(G[0, 0] / mx, G[0, 1] / mx, G[1, 0] / mx, G[1, 1] / mx)
+        return s0 * mx, s1 * mx
     if m == 3 and n == 3:
         s0, s1, ok = sv_3x3(G[0, 0], G[0, 1], G[0, 2], G[1, 0], G[1, 1], G[1, 2], G[2, 0], G[2, 1], G[2, 2])
         if ok:
             return s0, s1
-        return _scaled_general(G, m, n, A, diag, off)
+        return _scaled_general(G, mi, ni, A, diag, off)
     if m == 1 or n == 1:
         s = 0.0
         for i in range(m):
@@ -373,8 +391,8 @@ def extreme_sv(G, m, n, A, diag, off) -> tuple[float, float]:
             if a > mx:
                 mx = a
     if mx > 1e-60 and mx < 1e60:
-        return sv_general(G, m, n, A, diag, off)
-    return _scaled_general(G, m, n, A, diag, off)
+        return sv_general(G, mi, ni, A, diag, off)
+    return _scaled_general(G, mi, ni, A, diag, off)
 
 
 # -- certificates: one side of a threshold without the singular values -------------------------

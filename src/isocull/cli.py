@@ -123,6 +123,18 @@ def _print_result(con: Console, res) -> None:
         con.print(lt)
 
 
+def _matrix_shape(study) -> tuple[int, int] | None:
+    """(m, n) of the study's design matrix, read off its robot class (cheap), or None if that fails:
+    :meth:`isocull.study.Problem.from_study` then reports the error."""
+    from isocull.robots import get_robot
+
+    try:
+        spec = get_robot(study.robot).spec(study.matrix)
+        return int(spec.rows), int(spec.cols)
+    except Exception:
+        return None
+
+
 def _run(args, out: Console, err: Console) -> int:
     from isocull.cull import CullingSolver, exhaustive
     from isocull.study import Problem, load_study
@@ -133,7 +145,9 @@ def _run(args, out: Console, err: Console) -> int:
     if study.method != "exhaustive" and args.backend == "local" and args.address is None and args.workers is None:
         from isocull.kernels import CULLING_TASKS, begin_compile
 
-        begin_compile(CULLING_TASKS)  # what the cache lacks, in child processes while the problem is built
+        shape = _matrix_shape(study)
+        if shape is not None:
+            begin_compile(CULLING_TASKS, shape)  # what the cache lacks, in child processes while the problem is built
     problem = Problem.from_study(study)
     show = not args.json and not args.quiet
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
@@ -255,8 +269,9 @@ def _demo(args, out: Console) -> int:
     from isocull.study import Problem, load_study
 
     t0 = time.perf_counter()
-    begin_compile(ALL_TASKS)  # what the disk cache lacks, in child processes while the problem is built
-    problem = Problem.from_study(load_study(study_path("table-4.1-row1")))
+    study = load_study(study_path("table-4.1-row1"))
+    begin_compile(ALL_TASKS, _matrix_shape(study) or (2, 2))  # what the disk cache lacks, in child processes while the problem is built
+    problem = Problem.from_study(study)
     precompile(ALL_TASKS, problem.ctx)  # both searches' tasks at once: in parallel where not cached yet
     engine_s = time.perf_counter() - t0
     res = cull(problem)

@@ -19,20 +19,25 @@ threads (:func:`_run_tasks`; as many as ``numba.get_num_threads()``). Tasks writ
 slices and their records are combined in a fixed order, so results do not depend on the
 thread count or on timing. The workspace search and the exhaustive search share one compiled
 loop over poses (:func:`_ws_scan`), so every pair of both is evaluated by the same code. The
-task functions are compiled once per machine (Numba's
-on-disk cache, stamped with the engine's sources: :mod:`isocull._cache`) with a pipeline that
-removes the reference counting of inlined helpers (:mod:`isocull._pipeline`); tasks not yet on
-disk are compiled side by side in child processes (:func:`precompile`). The robot's
+task functions are compiled once per machine and design-matrix shape (Numba's on-disk cache,
+stamped with the engine's sources: :mod:`isocull._cache`) with a pipeline that removes the
+reference counting of inlined helpers and makes the shape a compile-time constant
+(:mod:`isocull._pipeline`: a task's first argument is a :class:`~isocull._pipeline.Shape`), so a
+task holds only its shape's code — the 2 × 2 closed form, or the 6 × 6 certificates, not both —
+and every loop over the matrix has constant bounds; tasks not yet on disk are compiled side by
+side in child processes (:func:`precompile`). The robot's
 matrix kernel reaches them as a first-class function (a pointer of type
 :data:`KERNEL_SIGNATURE`), not as code compiled into them, so one compiled engine serves every
-robot — a new robot costs only the compilation of its own kernel — and editing a kernel can
+robot of a shape — a new robot of a shape already compiled costs only the compilation of its own
+kernel — and editing a kernel can
 never leave stale machine code inside the engine (Numba recompiles the kernel from its own
 file; the engine calls whatever the pointer holds).
 
 Why not Numba's parallel loops (``prange``), the first design: its parfor passes deep-copy
 and copy-propagate the loop body's IR at a cost superlinear in its size, and LLVM re-optimizes
 every linked helper once per loop and again for the generated gufunc — 150–170 s for the
-first run on a machine, against 17–27 s now, at the same speed per pair (benchmarks.md).
+first run on a machine, against 8–10 s now for the first study of a matrix shape (17–27 s
+before the shape was a constant), at the same speed per pair or better (benchmarks.md).
 
 Rules, applied identically by all three (so culling equals exhaustive search):
 
@@ -50,6 +55,7 @@ down), so a bound ratio is never below the true one: culling stays exact.
 from __future__ import annotations
 
 import atexit
+import functools
 import math
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -61,9 +67,9 @@ from numba import njit, typeof, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from isocull import _cache
-from isocull._pipeline import EnginePipeline
-from isocull._svd import (CERT_MARGIN, MAX_DIM, extreme_sv, gram_diag_into, gram_into, gram_offdiag_into, rayleigh_lower,
+from isocull import _cache, _svd
+from isocull._pipeline import EnginePipeline, Shape, ShapeType
+from isocull._svd import (CERT_MARGIN, MAX_DIM, extreme_sv_of, gram_diag_into, gram_into, gram_offdiag_into, rayleigh_lower,
                           shifted_pd, shifted_pd_both)
 from isocull.expressions import STACK, run_program
 from isocull.orientation import rotation_into
@@ -287,14 +293,12 @@ def _scale_diagonal(G, Gs, T, sjv, conv, m, n):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def scaled_matrix(mk, p, sjv, x, ip, fp, T, st, G, Gs, Tx):
-    """(code, distance, Ĝ): the design matrix at x, normalized (scaling module).
+def scaled_matrix(mk, m, n, p, sjv, x, ip, fp, T, st, G, Gs, Tx):
+    """(code, distance, Ĝ): the m × n design matrix at x, normalized (scaling module).
 
     code 0: reachable with finite entries; 1: unreachable (distance > 0, or NaN); 2: a
-    non-finite entry. Ĝ is G or Gs, valid for code 0.
+    non-finite entry. Ĝ is G or Gs, valid for code 0. m and n are the task's constants.
     """
-    m = ip[I_M]
-    n = ip[I_N]
     dist = mk(p, x, G)
     if dist != 0.0:
         return 1, dist, G
@@ -303,12 +307,8 @@ def scaled_matrix(mk, p, sjv, x, ip, fp, T, st, G, Gs, Tx):
         conv = ip[I_CONV]
         H = Gs
         if ip[I_DIAG] != 0 and ip[I_FRAME] == FRAME_BASE:
-            # T diagonal (the usual case: no S'_R); 6 × 6 with constant bounds, which the
-            # compiler unrolls (the spatial robots' case)
-            if m == 6 and n == 6:
-                ok = _scale_diagonal(G, Gs, T, sjv, conv, 6, 6)
-            else:
-                ok = _scale_diagonal(G, Gs, T, sjv, conv, m, n)
+            # T diagonal (the usual case: no S'_R)
+            ok = _scale_diagonal(G, Gs, T, sjv, conv, m, n)
             return (0 if ok else 2), 0.0, H
         TT = T
         if ip[I_FRAME] != FRAME_BASE:
@@ -371,13 +371,6 @@ def certify_pose(H, m, n, lo, hi, A, W, D1, D2):
     """
     if not (hi > 0.0 and hi < math.inf and lo < math.inf):
         return False
-    if m == 6 and n == 6:
-        return _certify_pose(H, 6, 6, lo, hi, A, W, D1, D2)
-    return _certify_pose(H, m, n, lo, hi, A, W, D1, D2)
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _certify_pose(H, m, n, lo, hi, A, W, D1, D2):
     # both sides always: with lo = 0 a pose must still show σ_min > 0 (A − mg·I positive definite), or a
     # singular pose of smaller index could tie x̲ and be skipped (the exact path breaks ties by index)
     k, tr = gram_into(H, m, n, A)
@@ -398,13 +391,6 @@ def certify_cull(H, m, n, u, l, s_hat, A, W, D):
     covering the float32 bounds' outward rounding (2⁻²³) and the exact path's own rounding, so a
     certified cull is one the exact path would make too.
     """
-    if m == 6 and n == 6:
-        return _certify_cull(H, 6, 6, u, l, s_hat, A, W, D)
-    return _certify_cull(H, m, n, u, l, s_hat, A, W, D)
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _certify_cull(H, m, n, u, l, s_hat, A, W, D):
     k, dlo, dhi, tr = gram_diag_into(H, m, n, A)
     mg = CERT_MARGIN * tr
     # σ_min² ≤ min diag(A) and σ_max² ≥ max diag(A), and the exact path's λ are within mg of the true
@@ -430,7 +416,10 @@ def _certify_cull(H, m, n, u, l, s_hat, A, W, D):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _certificates(ip):
-    """Certificates apply to the GII with a general (≥ 4 × 4) matrix; closed forms are cheaper below."""
+    """Certificates apply to the GII with a general (≥ 4 × 4) matrix; closed forms are cheaper below.
+
+    (The loops test ``m >= 4 and n >= 4`` on the task's constants before calling a certificate, so
+    that below 4 × 4 the certificates' code is compiled out.)"""
     return ip[I_CERT] != 0 and ip[I_INDEX] == INDEX_GII and min(ip[I_M], ip[I_N]) >= 4
 
 
@@ -498,7 +487,7 @@ _PREFETCH = 4
 
 
 @njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
-def _ws_scan(mk, poses, order, p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, W, xv, a, b, lo_b, hi_b, cert):
+def _ws_scan(sh, mk, poses, order, p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, W, xv, a, b, lo_b, hi_b, cert):
     """Positions [a, b) of one design (p, sjv): its extremes and counts; the loop of both searches.
 
     Position t is pose ``order[t]``, the workspace's search order (the exhaustive search's min/max do
@@ -510,8 +499,8 @@ def _ws_scan(mk, poses, order, p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, W, x
     against (lo_b, hi_b), the extremes before this search step, cannot move them and is skipped.
     """
     kind = ip[I_INDEX]
-    m = ip[I_M]
-    n = ip[I_N]
+    m = sh.m
+    n = sh.n
     lo, i_lo, far, hi, i_hi = WS_START
     nu = 0
     nn = 0
@@ -521,13 +510,14 @@ def _ws_scan(mk, poses, order, p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, W, x
         xi = order[t]
         for q in range(xv.shape[0]):
             xv[q] = poses[xi, q]
-        code, dist, H = scaled_matrix(mk, p, sjv, xv, ip, fp, T, st, G, Gs, Tx)
-        if code == 0 and cert and certify_pose(H, m, n, lo_b, hi_b, A, W, dg, of):
+        code, dist, H = scaled_matrix(mk, m, n, p, sjv, xv, ip, fp, T, st, G, Gs, Tx)
+        # (m ≥ 4 first: below it the branch and the certificate's code are compiled out, see _certificates)
+        if m >= 4 and n >= 4 and code == 0 and cert and certify_pose(H, m, n, lo_b, hi_b, A, W, dg, of):
             continue  # certainly not a new extreme
         smin = 0.0
         smax = 0.0
         if code == 0:
-            smin, smax = extreme_sv(H, m, n, A, dg, of)
+            smin, smax = extreme_sv_of(H, m, n, A, dg, of)
         v0, v1, code = index_values(ip, code, dist, smin, smax)
         # x̲: least v0; among singular poses (GII) the farthest unreachable one, which culls
         # every design that cannot reach it either (any argmin is valid in 5.4); then the
@@ -550,7 +540,7 @@ def _ws_scan(mk, poses, order, p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, W, x
 
 
 @njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
-def _ws_piece(mk, ctx, p0, sjv0, a, b, lo_b, hi_b, cert):
+def _ws_piece(sh, mk, ctx, p0, sjv0, a, b, lo_b, hi_b, cert):
     """Search positions [a, b) of one design (p0, sjv0) in search order (one task; :func:`_ws_scan`)."""
     poses = ctx[5]
     ip, fp, T, st = ctx[10].copy(), ctx[11].copy(), ctx[8].copy(), ctx[9].copy()
@@ -558,7 +548,7 @@ def _ws_piece(mk, ctx, p0, sjv0, a, b, lo_b, hi_b, cert):
     sjv = sjv0.copy()
     G, Gs, Tx, A, dg, of, W = _scratch(ctx)
     xv = np.empty(poses.shape[1])
-    return _ws_scan(mk, poses, ctx[14], p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, W, xv, a, b, lo_b, hi_b, cert)
+    return _ws_scan(sh, mk, poses, ctx[14], p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, W, xv, a, b, lo_b, hi_b, cert)
 
 
 def _merge_extremes(e, r):
@@ -573,7 +563,7 @@ def _merge_extremes(e, r):
 
 
 @njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
-def _sweep_chunk(mk, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
+def _sweep_chunk(sh, mk, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
     """The design sweep (5.6)/(5.7) of designs [d0, d1) (one task; see :func:`_design_sweep`).
 
     Returns (present, culled, evals, n_unreach, n_nonfinite, best_bound, best_index).
@@ -587,8 +577,8 @@ def _sweep_chunk(mk, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
     stk = np.empty(STACK)
     slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
     cert = _certificates(ip)
-    m = ip[I_M]
-    n = ip[I_N]
+    m = sh.m
+    n = sh.n
     xva = np.empty(poses.shape[1])
     xvb = np.empty(poses.shape[1])
     for q in range(xva.shape[0]):
@@ -625,13 +615,13 @@ def _sweep_chunk(mk, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
         for w in range(2):
             if w == 1 and (xb < 0 or xb == xa):
                 break
-            code, dist, H = scaled_matrix(mk, p, sjv, xva if w == 0 else xvb, ip, fp, T, st, G, Gs, Tx)
+            code, dist, H = scaled_matrix(mk, m, n, p, sjv, xva if w == 0 else xvb, ip, fp, T, st, G, Gs, Tx)
             evals += 1
             if code == 1:
                 nu += 1
             elif code == 2:
                 nn += 1
-            if code == 0 and cert and s_hat > 0.0 and s_hat < math.inf:
+            if m >= 4 and n >= 4 and code == 0 and cert and s_hat > 0.0 and s_hat < math.inf:
                 cut, _l2 = certify_cull(H, m, n, u, l, s_hat, A, W, dg)
                 if cut:
                     dead = True
@@ -639,7 +629,7 @@ def _sweep_chunk(mk, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
             smin = 0.0
             smax = 0.0
             if code == 0:
-                smin, smax = extreme_sv(H, m, n, A, dg, of)
+                smin, smax = extreme_sv_of(H, m, n, A, dg, of)
             a, b, code = index_values(ip, code, dist, smin, smax)
             ua = up32(a)
             if ua < u:
@@ -697,7 +687,7 @@ def _alive_chunk(d0, d1, ctx, alive, base):
 
 
 @njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
-def _exhaustive_chunk(mk, d0, d1, start, ctx, values):
+def _exhaustive_chunk(sh, mk, d0, d1, start, ctx, values):
     """Exact index of designs [d0, d1) into values[d − start]: (evals, n_unreach, n_nonfinite, feasible).
 
     Each design's whole workspace through :func:`_ws_scan` without certificates, the workspace
@@ -725,7 +715,7 @@ def _exhaustive_chunk(mk, d0, d1, start, ctx, values):
             values[d - start] = np.nan
             continue
         ok += 1
-        lo, _il, _far, hi, _ih, u, f = _ws_scan(mk, poses, ctx[14], p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of,
+        lo, _il, _far, hi, _ih, u, f = _ws_scan(sh, mk, poses, ctx[14], p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of,
                                                 W, xv, first, M, -math.inf, math.inf, no)
         nu += u
         nn += f
@@ -749,31 +739,47 @@ def _exhaustive_chunk(mk, d0, d1, start, ctx, values):
 _FUNCS = {"ws_piece": _ws_piece, "sweep_chunk": _sweep_chunk, "alive_chunk": _alive_chunk,
           "exhaustive_chunk": _exhaustive_chunk}
 _COMPILED: dict[tuple[str, object], object] = {}
+# each task's signature for a ShapeType and a ctx type (the feasibility task does not read the matrix)
 _ARGS = {
-    "ws_piece": lambda ctx: (_KERNEL, ctx, types.float64[::1], types.float64[::1], types.int64, types.int64,
-                             types.float64, types.float64, types.boolean),
-    "sweep_chunk": lambda ctx: (_KERNEL, types.int64, types.int64, ctx, types.float32[::1], types.float32[::1],
-                                types.uint8[::1], types.int64, types.int64, types.float64, types.int64, types.int64),
-    "alive_chunk": lambda ctx: (types.int64, types.int64, ctx, types.uint8[::1], types.int64),
-    "exhaustive_chunk": lambda ctx: (_KERNEL, types.int64, types.int64, types.int64, ctx, types.float64[::1]),
+    "ws_piece": lambda st, ctx: (st, _KERNEL, ctx, types.float64[::1], types.float64[::1], types.int64, types.int64,
+                                 types.float64, types.float64, types.boolean),
+    "sweep_chunk": lambda st, ctx: (st, _KERNEL, types.int64, types.int64, ctx, types.float32[::1],
+                                    types.float32[::1], types.uint8[::1], types.int64, types.int64, types.float64,
+                                    types.int64, types.int64),
+    "alive_chunk": lambda st, ctx: (types.int64, types.int64, ctx, types.uint8[::1], types.int64),
+    "exhaustive_chunk": lambda st, ctx: (st, _KERNEL, types.int64, types.int64, types.int64, ctx, types.float64[::1]),
 }
+_SHAPE_FREE = frozenset({"alive_chunk"})
 _POOL: ThreadPoolExecutor | None = None
 _POOL_LOCK = threading.Lock()
 
 
-def _compiled(name: str, ctx: tuple):
-    """The compiled task ``name`` for ctx's array types (loaded from the disk cache when it can be).
+def shape_of(ctx: tuple) -> Shape:
+    """The design matrix's shape of a problem's ctx (its iparams)."""
+    ip = ctx[10]
+    return Shape(int(ip[I_M]), int(ip[I_N]))
 
-    The cache is stamped with the engine's source files (:func:`isocull._cache.engine_sources`),
-    so an edit to any module the tasks compile in (``_svd``, ``expressions``, …) recompiles them.
+
+def _key(name: str, shape: Shape, ct) -> tuple:
+    return (name, None if name in _SHAPE_FREE else shape, ct)
+
+
+def _compiled(name: str, ctx: tuple):
+    """The compiled task ``name`` for ctx's matrix shape and array types (loaded from the disk cache when it can be).
+
+    A callable taking the task's arguments after the shape. The cache is stamped with the engine's source
+    files (:func:`isocull._cache.engine_sources`), so an edit to any module the tasks compile in (``_svd``,
+    ``expressions``, …) recompiles them.
     """
+    sh = shape_of(ctx)
     ct = typeof(ctx)
-    key = (name, ct)
+    key = _key(name, sh, ct)
     fn = _COMPILED.get(key)
     if fn is None:
-        fn = _FUNCS[name]
-        fn.compile(_ARGS[name](ct))
-        fn.disable_compile()  # a robot kernel passed in converts to the function-pointer type
+        # the overload's own entry point, not the dispatcher: no typing of the arguments per call, and a
+        # robot kernel passed in converts to the function-pointer type (a dispatcher would compile anew)
+        entry = _FUNCS[name].compile(_ARGS[name](typeof(sh), ct))
+        fn = entry if name in _SHAPE_FREE else functools.partial(entry, sh)
         _COMPILED[key] = fn
     return fn
 
@@ -801,23 +807,46 @@ def _cached(name: str, sig) -> bool:
 #: The tasks a culling run uses, and with the exhaustive search (Table 5.7) every task.
 CULLING_TASKS = ("alive_chunk", "sweep_chunk", "ws_piece")
 ALL_TASKS = (*CULLING_TASKS, "exhaustive_chunk")
-# seconds each task's first compilation takes here after the shared helpers (2 cores, 2026-12-17),
-# for sharing them out; the exhaustive task is the workspace search's loop (_ws_scan) and a few lines,
-# so the two go to one worker
-_COMPILE_S = {"sweep_chunk": 13.0, "ws_piece": 8.5, "exhaustive_chunk": 2.5, "alive_chunk": 1.3}
+# seconds each task's first compilation takes here after the shared helpers (2 cores, 2026-12-18; 2 × 2 to
+# 6 × 6 matrices: sweep 4.0–6.7, workspace 2.9–5.6, exhaustive 1.0–1.7, feasibility 2.3 as the first task
+# of a process), for sharing them out; the exhaustive task is the workspace search's loop (_ws_scan) and a
+# few lines, so the two go to one worker
+_COMPILE_S = {"sweep_chunk": 5.0, "ws_piece": 4.0, "exhaustive_chunk": 1.4, "alive_chunk": 2.3}
 _TOGETHER = (("ws_piece", "exhaustive_chunk"),)
-_CHILD_START_S = 6.0  # a child's interpreter start-up and its own compilation of the shared helpers
+_CHILD_START_S = 0.7  # a child's interpreter start-up (imports), before its shared helpers
+_SHARED_S = {"sv_2x2": 0.5, "sv_3x3": 0.5, "sv_general": 2.5, "_scaled_general": 0.5, "_scratch": 0.4}
+#: What this process does between :func:`begin_compile` and its own compiling (building the problem).
+_PARENT_START_S = 1.5
 
 _F1 = types.float64[::1]
 _F2 = types.float64[:, ::1]
 _I1 = types.int64[::1]
-#: typeof(:attr:`isocull.study.Problem.ctx`), the same for every study (tests/test_engine_cache.py): each
-#: task has one signature, known before a study is read, so compiling can start before the study is.
+#: typeof(:attr:`isocull.study.Problem.ctx`), the same for every study (tests/test_cache.py): a task's
+#: signature is known once the study's matrix shape is (its robot class says), so compiling can start
+#: before the problem is built.
 CTX_TYPE = types.Tuple((_I1, _I1, _I1, _F1, _F1, _F2, _I1, _F1, _F2, _F1, _I1, _F1, _I1, _F1, _I1))
-# Helpers that every task but alive_chunk links, ≈ 5 s to compile (the SVD paths): one child compiles
-# them first, into the disk cache, and says so; this process waits for that before its own tasks that
-# need them instead of compiling them a second time.
-_SHARED = (("extreme_sv", (_F2, types.int64, types.int64, _F2, _F1, _F1)), ("_scratch", None))
+_F8 = types.float64
+_SVD_ARGS = (_F2, types.int64, types.int64, _F2, _F1, _F1)
+
+
+def _shared(shape: Shape, ct) -> list[tuple[str, tuple]]:
+    """The compiled helpers that the shape's tasks link (all but alive_chunk): the SVD paths its
+    :func:`isocull._svd.extreme_sv_of` keeps, and the scratch arrays. One child compiles them first, into
+    the disk cache, and says so; this process waits for that before its own tasks that need them instead
+    of compiling them a second time."""
+    m, n = shape.m, shape.n
+    if m == 1 or n == 1:
+        svd = []
+    else:
+        if (m, n) == (2, 2):
+            svd = [("sv_2x2", (_F8,) * 4)]
+        elif (m, n) == (3, 3):
+            svd = [("sv_3x3", (_F8,) * 9), ("_scaled_general", _SVD_ARGS)]
+        else:
+            svd = [("sv_general", _SVD_ARGS), ("_scaled_general", _SVD_ARGS)]
+    return [*svd, ("_scratch", (ct,))]
+
+
 _NEEDS_SHARED = frozenset({"sweep_chunk", "ws_piece", "exhaustive_chunk"})
 _CHILD_CODE = ("import pickle, sys\n"
                "from isocull import kernels\n"
@@ -829,13 +858,16 @@ _CHILD_CODE = ("import pickle, sys\n"
                "    kernels._FUNCS[name].compile(sig)\n")
 
 
-_SHARED_FUNCS = {"extreme_sv": extreme_sv, "_scratch": _scratch}
+_SHARED_FUNCS = {"sv_2x2": _svd.sv_2x2, "sv_3x3": _svd.sv_3x3, "sv_general": _svd.sv_general,
+                 "_scaled_general": _svd._scaled_general, "_scratch": _scratch}
 
 
-def _plan(missing: list[str], max_children: int) -> list[list[str]]:
+def _plan(missing: list[str], max_children: int, child_start: float = _CHILD_START_S,
+          parent_start: float = 0.0) -> list[list[str]]:
     """Tasks per worker: [this process's, child 1's, …], longest first to the least-loaded worker.
 
-    A child also pays its start-up and the shared helpers (:data:`_CHILD_START_S`); tasks that share
+    A child starts ``child_start`` seconds in (its start-up and the shared helpers), this process
+    ``parent_start`` (what it does before its own compiling); tasks that share
     a compiled loop (:data:`_TOGETHER`) go to one worker. Children without a task are left out.
     """
     units = [[n] for n in missing]
@@ -844,7 +876,7 @@ def _plan(missing: list[str], max_children: int) -> list[list[str]]:
         if len(together) > 1:
             units = [u for u in units if u[0] not in group] + [[n for n in group if [n] in together]]
     nchild = max(0, min(len(units) - 1, max_children))
-    loads = [0.0] + [_CHILD_START_S] * nchild
+    loads = [parent_start] + [child_start] * nchild
     plan: list[list[str]] = [[] for _ in loads]
     for u in sorted(units, key=lambda u: -sum(_COMPILE_S[t] for t in u)):
         w = min(range(len(loads)), key=lambda i: loads[i])
@@ -856,26 +888,29 @@ def _plan(missing: list[str], max_children: int) -> list[list[str]]:
 class _Compiling:
     """Child processes compiling tasks into the disk cache (:func:`begin_compile`), and this process's share."""
 
-    def __init__(self, names: tuple[str, ...], ct) -> None:
+    def __init__(self, names: tuple[str, ...], shape: Shape, ct, early: bool = False) -> None:
         import os
         import pickle
         import subprocess
         import sys
 
+        self.shape = shape
         self.ct = ct
         self.children: list = []
         self.watcher: threading.Thread | None = None
         self.shared_ready = threading.Event()  # set when the helper child has cached _SHARED, or is gone
-        sigs = {n: _ARGS[n](ct) for n in names}
-        missing = [n for n in names if (n, ct) not in _COMPILED and not _cached(n, sigs[n])]
+        sigs = {n: _ARGS[n](typeof(shape), ct) for n in names}
+        missing = [n for n in names if _key(n, shape, ct) not in _COMPILED and not _cached(n, sigs[n])]
         try:
             cap = int(os.environ.get("ISOCULL_COMPILE_PROCESSES", "8"))
         except ValueError:
             cap = 0
-        plan = _plan(missing, max(0, min((os.cpu_count() or 1) - 1, cap)))
+        shared = _shared(shape, ct)
+        child_start = _CHILD_START_S + sum(_SHARED_S[n] for n, _ in shared)
+        plan = _plan(missing, max(0, min((os.cpu_count() or 1) - 1, cap)), child_start,
+                     _PARENT_START_S if early else 0.0)
         # this process: tasks without the shared helpers first (while the helper child compiles them)
         self.mine = sorted(plan[0], key=lambda n: n in _NEEDS_SHARED)
-        shared = [(n, sig if sig is not None else (ct,)) for n, sig in _SHARED]
         helper = None
         for g in plan[1:]:
             first = helper is None and any(n in _NEEDS_SHARED for n in self.mine)
@@ -943,12 +978,13 @@ def _abandon_started() -> None:
         _STARTED.abandon()
 
 
-def begin_compile(names: tuple[str, ...]) -> None:
-    """Start compiling the tasks ``names`` that the disk cache lacks, in child processes, before any study
-    is read (the CLI calls this first): :func:`precompile` then does this process's share and waits."""
+def begin_compile(names: tuple[str, ...], shape: tuple[int, int]) -> None:
+    """Start compiling the tasks ``names`` for an m × n design matrix that the disk cache lacks, in child
+    processes, before the problem is built (the CLI calls this once it has read the study and its robot's
+    matrix shape): :func:`precompile` then does this process's share and waits."""
     global _STARTED
     if _STARTED is None:
-        _STARTED = _Compiling(names, CTX_TYPE)
+        _STARTED = _Compiling(names, Shape(int(shape[0]), int(shape[1])), CTX_TYPE, early=True)
 
 
 def precompile(names: tuple[str, ...], ctx: tuple) -> None:
@@ -968,11 +1004,12 @@ def precompile(names: tuple[str, ...], ctx: tuple) -> None:
     """
     global _STARTED
     ct = typeof(ctx)
+    shape = shape_of(ctx)
     started, _STARTED = _STARTED, None
-    if started is not None and started.ct != ct:
-        started.close()  # compiled for another ctx type: of no use here (not expected: CTX_TYPE)
+    if started is not None and (started.ct != ct or started.shape != shape):
+        started.close()  # compiled for another shape or ctx type: of no use here
         started = None
-    (started or _Compiling(names, ct)).finish(names, ctx)
+    (started or _Compiling(names, shape, ct)).finish(names, ctx)
 
 
 def _threads() -> int:
