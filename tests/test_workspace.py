@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from isocull.errors import StudyError
 from isocull.workspace import (
@@ -63,3 +65,27 @@ def test_symmetry_reduction_and_errors():
         Workspace.axis_values("workspace.axes.x", {"min": 0, "max": 1, "step": 0})
     with pytest.raises(StudyError, match="workspace.axes.x.min"):
         Workspace.axis_values("workspace.axes.x", {"min": 2, "max": 1, "step": 0.5})
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 300), st.integers(0, 2**31 - 1), st.integers(1, 6))
+def test_search_order_is_farthest_first_then_coarse_to_fine(M, seed, levels):
+    """Workspace.order: a permutation sorted by −‖z‖² (rounded), ties by coarse-to-fine rank, i.e.
+    np.lexsort((rank, −key)), the definition; few distinct distances make many ties."""
+    from isocull.workspace import coarse_to_fine
+
+    rng = np.random.default_rng(seed)
+    pts = rng.integers(0, levels + 1, size=(M, 2)).astype(float)
+    ws = Workspace(("x", "y"), np.ascontiguousarray(pts))
+    key = np.zeros(M)
+    for j in range(2):
+        col = pts[:, j]
+        lo, hi = col.min(), col.max()
+        if hi > lo:
+            z = (col - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
+            key += z * z
+    c2f = coarse_to_fine(M)
+    rank = np.empty(M, dtype=np.int64)
+    rank[c2f] = np.arange(M)
+    assert np.array_equal(ws.order, np.lexsort((rank, -np.round(key, 9))))
+    assert ws.order.dtype == np.int64 and ws.order.flags.c_contiguous

@@ -151,10 +151,11 @@ class Workspace:
             if hi > lo:
                 z = col / hi if j == self.tip_col else (col - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
                 key += z * z
+        # farthest first, ties in coarse-to-fine order: a stable sort of the poses listed coarse to fine
+        # (np.lexsort((rank, −key)) with rank the inverse permutation, in a third of its time)
         c2f = coarse_to_fine(P.shape[0])
-        rank = np.empty(P.shape[0], dtype=np.int64)
-        rank[c2f] = np.arange(P.shape[0])
-        return np.ascontiguousarray(np.lexsort((rank, -np.round(key, 9))).astype(np.int64))
+        far = -np.round(key, 9)[c2f]
+        return np.ascontiguousarray(c2f[np.argsort(far, kind="stable")].astype(np.int64))
 
     @classmethod
     def grid(
