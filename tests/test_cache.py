@@ -118,3 +118,15 @@ def test_waiting_for_the_helper_child_ends_when_it_reports_or_fails():
         finally:
             state.abandon()  # a running child is stopped, its pipe closed (also when an assert failed)
         assert c.returncode is not None and c.stdout.closed and state.children == []
+
+
+def test_the_spatial_startup_study_is_a_small_6x6_problem():
+    """bench's 6 × 6 start-up figure (bench.STARTUP_6X6) measures the compile of a 6 × 6 matrix shape, not
+    a search: a small problem of the Stewart platform."""
+    import tomllib
+
+    from isocull.bench import STARTUP_6X6
+    from isocull.study import Problem, parse_study
+
+    pr = Problem.from_study(parse_study(tomllib.loads(STARTUP_6X6)))
+    assert (pr.rows, pr.cols) == (6, 6) and pr.design.size * pr.workspace.size < 2e7

@@ -254,7 +254,8 @@ def bench_startup(study: str = "table-4.1-row1", repeats: int = 2, cold: bool = 
     import tempfile
     import time
 
-    cmd = [sys.executable, "-m", "isocull", "run", str(study_path(study)), "--json"]
+    path = study if str(study).endswith(".toml") else study_path(study)
+    cmd = [sys.executable, "-m", "isocull", "run", str(path), "--json"]
     times = []
     for _ in range(repeats + 1):
         t0 = time.perf_counter()
@@ -267,6 +268,51 @@ def bench_startup(study: str = "table-4.1-row1", repeats: int = 2, cold: bool = 
             t0 = time.perf_counter()
             subprocess.run(cmd, check=True, capture_output=True, env={**os.environ, "NUMBA_CACHE_DIR": d})
             row["empty_cache_s"] = time.perf_counter() - t0
+    return row
+
+
+#: A 6 × 6 study for the start-up figures of a spatial robot matrix (the engine compiles per matrix shape):
+#: Table 5.5's Stewart platform on a coarse grid (1,875 designs × 8,100 poses), so that the figure is the
+#: compile, not the search or the 5.7 M-pose workspace.
+STARTUP_6X6 = """name = "stewart-coarse"
+robot = "stewart"
+matrix = "jacobian"
+[design.axes]
+l1 = { min = 1.0, max = 20.0, step = 4.0 }
+l6 = { min = 1.0, max = 20.0, step = 4.0 }
+l7 = { min = 1.0, max = 20.0, step = 4.0 }
+L = { min = 0.5, max = 1.5, step = 0.5 }
+eta1 = { min = 110, max = 130, step = 5, deg = true }
+[design.derived]
+l4 = "L*l6"
+l5 = "L*l7"
+l8 = "L*l1"
+eta2 = "eta1"
+[workspace.axes]
+x = { min = 0.0, max = 5.0, step = 2.5 }
+y = { min = -5.0, max = 5.0, step = 2.5 }
+z = { min = 20.0, max = 30.0, step = 2.5 }
+roll = { min = -30, max = 30, step = 30, deg = true }
+[workspace.solid_angle]
+tip = "tip"
+sweep = "sweep"
+tip_max_deg = 30
+N = 3
+[scaling]
+task = [1.0, 1.0, 1.0, 12.0, 12.0, 12.0]
+"""
+
+
+def bench_startup_6x6(repeats: int = 1) -> dict[str, Any]:
+    """:func:`bench_startup` (with the empty-cache run) for :data:`STARTUP_6X6`, a 6 × 6 matrix."""
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "stewart-coarse.toml"
+        path.write_text(STARTUP_6X6)
+        row = bench_startup(str(path), repeats=repeats, cold=True)
+    row["study"] = "stewart-coarse (bench.STARTUP_6X6)"
     return row
 
 
@@ -316,6 +362,7 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         "engine": bench_engine(repeats=1 if quick else 3, designs=20_000 if quick else None),
         **({} if quick else {"certificates": bench_certificates(), "certificates_study": bench_certificate_study()}),
         "startup": bench_startup(repeats=1 if quick else 2, cold=not quick),
+        **({} if quick else {"startup_6x6": bench_startup_6x6()}),
         "haptics": bench_haptics(seconds=0.5 if quick else 3.0, n_steps=2000 if quick else 20000),
         "distributed": _bench_distributed(quick),
     }

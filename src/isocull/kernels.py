@@ -384,8 +384,8 @@ def certify_cull(H, m, n, u, l, s_hat, A, W, D):
     """(culled, l'): is the design's bound at this pose certainly below ŝ (design sweep, 5.7)?
 
     First the column norms of Ĝ (the Gram matrix's diagonal: σ_min ≤ min_j ‖ĝ_j‖ and
-    σ_max ≥ max_j ‖ĝ_j‖), which cull most designs at a sweep's first pose (Table 5.5: 92 %)
-    for a sixth of the Gram matrix's products. Then l' = max(l, a σ_max lower bound from a
+    σ_max ≥ max_j ‖ĝ_j‖), for a sixth of the Gram matrix's products (Table 5.5's first sweep,
+    13.7 M designs: 44.5 % culled by them, 52.9 % by the LDLᵀ test, 2.6 % left to the exact path). Then l' = max(l, a σ_max lower bound from a
     Rayleigh quotient) is what the exact path's σ_max cannot fall below; the design is culled
     if u/l' < ŝ, or if the pivots of an LDLᵀ factorization show λ_min(A) < (ŝ l')², with margins
     covering the float32 bounds' outward rounding (2⁻²³) and the exact path's own rounding, so a
