@@ -283,7 +283,7 @@ def _demo(args, out: Console) -> int:
         return 0 if same else 1
     out.print("[bold]Table 4.1, row 1[/]: planar RR arm, inertia GII, desired accelerations (1, 1); thesis: l1 = 7.9, l2 = 8.7, GII = 0.096")
     out.print(f"engine: {'compiled' if engine_s > 2.0 else 'loaded'} in {engine_s:.1f} s"
-              + (" (once per machine; later runs load it from the disk cache)" if engine_s > 2.0 else " from the disk cache"))
+              + (" (once per machine and matrix shape, here 2 × 2; later runs load it from the disk cache)" if engine_s > 2.0 else " from the disk cache"))
     _print_result(out, res)
     out.print(f"exhaustive search: optimum {_fmt(ex.optimum)}, GII {ex.value:.6g}, {ex.evaluations:,} evaluations, {ex.wall_s:.2f} s")
     out.print(f"culling == exhaustive: {'yes' if same else 'NO'}; effort ratio {ex.evaluations / res.evaluations:.1f} : 1")
