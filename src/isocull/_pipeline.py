@@ -226,7 +226,8 @@ class InlineHelpers(InlineInlinables):
 
 
 class EnginePipeline(CompilerBase):
-    """Numba's nopython pipeline with :class:`BindShape`, :class:`InlineHelpers`, and :class:`CopyPropagation` after type inference.
+    """Numba's nopython pipeline with :class:`BindShape`, :class:`InlineHelpers`, and :class:`CopyPropagation`
+    after type inference.
 
     The simplification runs after Numba has turned the SSA form's phi nodes back into assignments
     (``PreLowerStripPhis``, the pass after type inference), as in Numba's parallel pipeline. Run on

@@ -68,7 +68,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from isocull import _cache, _svd
-from isocull._pipeline import EnginePipeline, Shape, ShapeType
+from isocull._pipeline import EnginePipeline, Shape
 from isocull._svd import (CERT_MARGIN, MAX_DIM, extreme_sv_of, gram_diag_into, gram_into, gram_offdiag_into, rayleigh_lower,
                           shifted_pd, shifted_pd_both)
 from isocull.expressions import STACK, run_program
@@ -385,9 +385,9 @@ def certify_cull(H, m, n, u, l, s_hat, A, W, D):
 
     First the column norms of Ĝ (the Gram matrix's diagonal: σ_min ≤ min_j ‖ĝ_j‖ and
     σ_max ≥ max_j ‖ĝ_j‖), for a sixth of the Gram matrix's products (Table 5.5's first sweep,
-    13.7 M designs: 44.5 % culled by them, 52.9 % by the LDLᵀ test, 2.6 % left to the exact path). Then l' = max(l, a σ_max lower bound from a
-    Rayleigh quotient) is what the exact path's σ_max cannot fall below; the design is culled
-    if u/l' < ŝ, or if the pivots of an LDLᵀ factorization show λ_min(A) < (ŝ l')², with margins
+    13.7 M designs: 44.5 % culled by them, 52.9 % by the LDLᵀ test, 2.6 % left to the exact
+    path). Then l' = max(l, a σ_max lower bound from a Rayleigh quotient) is what the exact
+    path's σ_max cannot fall below; the design is culled if u/l' < ŝ, or if the pivots of an LDLᵀ factorization show λ_min(A) < (ŝ l')², with margins
     covering the float32 bounds' outward rounding (2⁻²³) and the exact path's own rounding, so a
     certified cull is one the exact path would make too.
     """
