@@ -66,7 +66,7 @@ _HEX_PAIR = (2, 1, 0, 2, 1, 0)
 _HEX_SIDE = (-1.0, 1.0, -1.0, 1.0, -1.0, 1.0)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _leg(out, i, x, bx, by, px, py, qmin, qmax, viol):
     """Row i of J (A.77) for the leg from base point (bx, by, 0) to platform point (px, py, 0);
     returns the running leg-length violation. x[6:12]: the first two columns of C (pose_extra)."""
@@ -102,7 +102,9 @@ def _jacobian(p, x, out):
 
     Straight-line code, one :func:`_leg` per leg (the loop over legs with its per-leg branches
     cost 20 % more), and cos/sin of η2 reused when η2 = η1 (§5.4's similar platform); the
-    arithmetic is that of :func:`stewart_geometry`'s points, operation for operation.
+    arithmetic is that of :func:`stewart_geometry`'s points, operation for operation. ``_leg`` is
+    a compiled function that LLVM inlines, not one inlined by Numba: 0.4 s less to compile, and
+    Table 5.5's certified sweep and workspace search 3 % faster (2026-12-18, docs/benchmarks.md).
     """
     l1, l4, l5, l6, l7, l8 = p[0], p[1], p[2], p[3], p[4], p[5]
     cb = math.cos(p[6])
