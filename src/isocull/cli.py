@@ -123,16 +123,18 @@ def _print_result(con: Console, res) -> None:
         con.print(lt)
 
 
-def _matrix_shape(study) -> tuple[int, int] | None:
-    """(m, n) of the study's design matrix, read off its robot class (cheap), or None if that fails:
-    :meth:`isocull.study.Problem.from_study` then reports the error."""
+def _begin_compile(study, tasks: tuple[str, ...]) -> None:
+    """Start compiling what the disk cache lacks of ``tasks`` for the study's matrix shape, in child processes
+    while the problem is built (:func:`isocull.kernels.begin_compile`). The shape is read off the robot class
+    (cheap); if that fails nothing starts, and :meth:`isocull.study.Problem.from_study` reports the error."""
+    from isocull.kernels import begin_compile
     from isocull.robots import get_robot
 
     try:
         spec = get_robot(study.robot).spec(study.matrix)
-        return int(spec.rows), int(spec.cols)
     except Exception:
-        return None
+        return
+    begin_compile(tasks, (int(spec.rows), int(spec.cols)))
 
 
 def _run(args, out: Console, err: Console) -> int:
@@ -143,11 +145,9 @@ def _run(args, out: Console, err: Console) -> int:
     if args.method:
         study = study.model_copy(update={"method": args.method})
     if study.method != "exhaustive" and args.backend == "local" and args.address is None and args.workers is None:
-        from isocull.kernels import CULLING_TASKS, begin_compile
+        from isocull.kernels import CULLING_TASKS
 
-        shape = _matrix_shape(study)
-        if shape is not None:
-            begin_compile(CULLING_TASKS, shape)  # what the cache lacks, in child processes while the problem is built
+        _begin_compile(study, CULLING_TASKS)
     problem = Problem.from_study(study)
     show = not args.json and not args.quiet
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
@@ -264,13 +264,13 @@ def _reproduce(args, out: Console) -> int:
 
 def _demo(args, out: Console) -> int:
     from isocull.cull import cull, exhaustive
-    from isocull.kernels import ALL_TASKS, begin_compile, precompile
+    from isocull.kernels import ALL_TASKS, precompile
     from isocull.reproduce import study_path
     from isocull.study import Problem, load_study
 
     t0 = time.perf_counter()
     study = load_study(study_path("table-4.1-row1"))
-    begin_compile(ALL_TASKS, _matrix_shape(study) or (2, 2))  # what the disk cache lacks, in child processes while the problem is built
+    _begin_compile(study, ALL_TASKS)  # both searches' tasks, in child processes while the problem is built
     problem = Problem.from_study(study)
     precompile(ALL_TASKS, problem.ctx)  # both searches' tasks at once: in parallel where not cached yet
     engine_s = time.perf_counter() - t0

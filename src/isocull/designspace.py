@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from isocull.errors import StudyError
-from isocull.expressions import STACK, compile_program, run_program
+from isocull.expressions import STACK, compile_program, names_read, run_program
 
 __all__ = ["Axis", "DesignSpace", "grid_values"]
 
@@ -82,11 +82,8 @@ def tail_split(derived: tuple[tuple[str, str], ...], last: str) -> tuple[list, l
     not assigned before it (itself or a later one): in the full program it reads the template's
     NaN, and reusing the last design's values would not.
     """
-    import ast
-
     assigned: set[str] = set()
-    names_of = {n: {x.id for x in ast.walk(ast.parse(src.strip(), mode="eval")) if isinstance(x, ast.Name)}
-                for n, src in derived}
+    names_of = {n: names_read(src) for n, src in derived}
     dependent = {last}
     rest, tail = [], []
     for n, src in derived:

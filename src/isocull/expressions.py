@@ -130,6 +130,15 @@ def translate(source: str, slots: Mapping[str, int], field: str, *, boolean: boo
     return tr(body)
 
 
+def names_read(source: str) -> set[str]:
+    """Every name an expression reads (function names included); empty if it does not parse (reported elsewhere)."""
+    try:
+        tree = ast.parse(str(source).strip(), mode="eval")
+    except SyntaxError:
+        return set()
+    return {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+
+
 def evaluate(source: str, values: Mapping[str, float], field: str = "expression", *, boolean: bool = False):
     """Evaluate an expression in plain Python (reference for the compiled path)."""
     names = sorted(values)

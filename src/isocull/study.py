@@ -7,7 +7,6 @@ dotted path and value (pydantic collects them all); see ``README.md`` for the fo
 
 from __future__ import annotations
 
-import ast
 import hashlib
 import json
 import math
@@ -21,6 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from isocull.designspace import Axis, DesignSpace
 from isocull.errors import ShapeError, StudyError
+from isocull.expressions import names_read
 from isocull.kernels import (FRAME_BASE, FRAME_PLANAR, FRAME_SPATIAL, INDEX_GII, INDEX_INERTIA, INDEX_INVCOND, Kernels,
                              build_kernels)
 from isocull.robots import get_robot, is_file_robot
@@ -213,11 +213,7 @@ def _names_used(expressions: Any, constraints: Any) -> set[str]:
     """Every name read by the derived expressions and constraints (unparsable ones are reported later)."""
     out: set[str] = set()
     for src in [*expressions, *constraints]:
-        try:
-            tree = ast.parse(str(src).strip(), mode="eval")
-        except SyntaxError:
-            continue
-        out |= {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+        out |= names_read(src)
     return out
 
 
