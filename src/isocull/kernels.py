@@ -177,6 +177,33 @@ def advance(sizes, dig):
     return k
 
 
+#: A jump of more designs than this to the next live one recomputes the digits (:func:`digits_of`, one
+#: division per axis) instead of counting them up one design at a time (:func:`advance`).
+_JUMP = 16
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def next_alive(alive, words, a, b):
+    """The first e in [a, b) with alive[e] ≠ 0 (b if none); ``words`` is alive's first len // 8 · 8 bytes as uint64.
+
+    Eight designs per load where a run of dead ones allows it (13.7 M designs: 1 ms, against 6 ms
+    one design at a time)."""
+    i = a
+    while i < b and (i & 7) != 0:
+        if alive[i] != 0:
+            return i
+        i += 1
+    w = i >> 3
+    wb = min(b >> 3, words.shape[0])
+    while w < wb and words[w] == 0:
+        w += 1
+    if (w << 3) > i:
+        i = w << 3
+    while i < b and alive[i] == 0:
+        i += 1
+    return i
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def decode_digits(dig, slots, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p, sjv, stk):
     """:func:`decode_a` from the design's digits (:func:`digits_of`, :func:`advance`): the same p, sjv, feasibility."""
@@ -482,6 +509,50 @@ def prefetch_row(typingctx, arr, i):
     return types.void(arr, i), codegen
 
 
+#: A robot kernel as the tasks receive it: the (C wrapper, Python object, compiled function) addresses of
+#: its :data:`KERNEL_SIGNATURE` overload (:func:`kernel_ref`), from which :func:`kernel_at` rebuilds the
+#: first-class function value.
+KERNEL_REF = types.UniTuple(types.intp, 3)
+
+
+@intrinsic
+def kernel_at(typingctx, ref):
+    """The robot kernel (a :data:`_KERNEL` function value) from its addresses (:func:`kernel_ref`).
+
+    A task called with the kernel itself converts it to a function pointer on every call: Numba's
+    unboxing of a first-class function calls back into Python twice (the compiled wrapper's and the
+    function's address, each unpickling the signature), 49 µs per call, under the GIL; a sweep is 64
+    tasks, a workspace search dozens. The addresses are what that unboxing finds, taken once per
+    robot kernel (:meth:`Kernels.ref`); the value built here is the one it builds.
+    """
+    if ref != KERNEL_REF:
+        return None
+
+    def codegen(context, builder, signature, args):
+        vp = context.get_value_type(types.voidptr)
+        f = cgutils.create_struct_proxy(_KERNEL)(context, builder)
+        c_addr, py_addr, jit_addr = cgutils.unpack_tuple(builder, args[0], 3)
+        f.c_addr = builder.inttoptr(c_addr, vp)
+        f.py_addr = builder.inttoptr(py_addr, vp)
+        f.jit_addr = builder.inttoptr(jit_addr, vp)
+        return f._getvalue()
+
+    return _KERNEL(ref), codegen
+
+
+def kernel_ref(matrix_kernel) -> tuple[int, int, int]:
+    """The addresses :func:`kernel_at` takes, for a compiled robot kernel (valid while it lives, in this process).
+
+    They are those Numba's own conversion of the kernel to :data:`_KERNEL` looks up
+    (``numba.experimental.function_type``): the C wrapper's, the dispatcher object's, and the compiled
+    function's (which calls use).
+    """
+    from numba.experimental.function_type import _get_jit_address, _get_wrapper_address
+
+    sig = KERNEL_SIGNATURE
+    return _get_wrapper_address(matrix_kernel, sig), id(matrix_kernel), _get_jit_address(matrix_kernel, sig)
+
+
 #: How many poses ahead the workspace search prefetches (a pair takes 0.2–1 µs, a miss ≈ 0.1 µs).
 _PREFETCH = 4
 
@@ -540,8 +611,9 @@ def _ws_scan(sh, mk, poses, order, p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, 
 
 
 @njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
-def _ws_piece(sh, mk, ctx, p0, sjv0, a, b, lo_b, hi_b, cert):
+def _ws_piece(sh, kref, ctx, p0, sjv0, a, b, lo_b, hi_b, cert):
     """Search positions [a, b) of one design (p0, sjv0) in search order (one task; :func:`_ws_scan`)."""
+    mk = kernel_at(kref)
     poses = ctx[5]
     ip, fp, T, st = ctx[10].copy(), ctx[11].copy(), ctx[8].copy(), ctx[9].copy()
     p = p0.copy()  # thread-local: reference counts on shared arrays make the threads contend
@@ -563,11 +635,12 @@ def _merge_extremes(e, r):
 
 
 @njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
-def _sweep_chunk(sh, mk, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
+def _sweep_chunk(sh, kref, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
     """The design sweep (5.6)/(5.7) of designs [d0, d1) (one task; see :func:`_design_sweep`).
 
     Returns (present, culled, evals, n_unreach, n_nonfinite, best_bound, best_index).
     """
+    mk = kernel_at(kref)
     poses = ctx[5]
     template = ctx[4]
     kind = ctx[10][I_INDEX]
@@ -596,14 +669,26 @@ def _sweep_chunk(sh, mk, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base):
     tail = tail_program(code_, ip)
     low = -1  # the first digit changed since the last decode (-1: none yet)
     nax = sizes.shape[0]
-    for d in range(d0, d1):
-        if d > d0:
-            k = advance(sizes, dig)
-            if k < low:
-                low = k
-        e = d - base
-        if alive[e] == 0:
+    words = alive[:alive.shape[0] // 8 * 8].view(np.uint64)  # once per task: a view's reference count is shared
+    at = d0  # the design whose digits dig holds
+    nxt = d0
+    while nxt < d1:
+        e = nxt - base
+        if alive[e] == 0:  # dead designs are skipped eight at a time (late in a run a sweep has a few hundred alive)
+            nxt = base + next_alive(alive, words, e + 1, d1 - base)
             continue
+        d = nxt
+        nxt += 1
+        if d - at > _JUMP:
+            digits_of(d, sizes, dig)
+            low = -1
+        else:
+            while at < d:
+                k = advance(sizes, dig)
+                if k < low:
+                    low = k
+                at += 1
+        at = d
         present += 1
         if d == inc:
             continue
@@ -687,12 +772,13 @@ def _alive_chunk(d0, d1, ctx, alive, base):
 
 
 @njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
-def _exhaustive_chunk(sh, mk, d0, d1, start, ctx, values):
+def _exhaustive_chunk(sh, kref, d0, d1, start, ctx, values):
     """Exact index of designs [d0, d1) into values[d − start]: (evals, n_unreach, n_nonfinite, feasible).
 
     Each design's whole workspace through :func:`_ws_scan` without certificates, the workspace
     search's own loop: one code path evaluates every pair of both searches.
     """
+    mk = kernel_at(kref)
     poses = ctx[5]
     template = ctx[4]
     kind = ctx[10][I_INDEX]
@@ -741,13 +827,13 @@ _FUNCS = {"ws_piece": _ws_piece, "sweep_chunk": _sweep_chunk, "alive_chunk": _al
 _COMPILED: dict[tuple[str, object], object] = {}
 # each task's signature for a ShapeType and a ctx type (the feasibility task does not read the matrix)
 _ARGS = {
-    "ws_piece": lambda st, ctx: (st, _KERNEL, ctx, types.float64[::1], types.float64[::1], types.int64, types.int64,
+    "ws_piece": lambda st, ctx: (st, KERNEL_REF, ctx, types.float64[::1], types.float64[::1], types.int64, types.int64,
                                  types.float64, types.float64, types.boolean),
-    "sweep_chunk": lambda st, ctx: (st, _KERNEL, types.int64, types.int64, ctx, types.float32[::1],
+    "sweep_chunk": lambda st, ctx: (st, KERNEL_REF, types.int64, types.int64, ctx, types.float32[::1],
                                     types.float32[::1], types.uint8[::1], types.int64, types.int64, types.float64,
                                     types.int64, types.int64),
     "alive_chunk": lambda st, ctx: (types.int64, types.int64, ctx, types.uint8[::1], types.int64),
-    "exhaustive_chunk": lambda st, ctx: (st, _KERNEL, types.int64, types.int64, types.int64, ctx, types.float64[::1]),
+    "exhaustive_chunk": lambda st, ctx: (st, KERNEL_REF, types.int64, types.int64, types.int64, ctx, types.float64[::1]),
 }
 _SHAPE_FREE = frozenset({"alive_chunk"})
 _POOL: ThreadPoolExecutor | None = None
@@ -1073,6 +1159,17 @@ class Kernels:
 
     def __init__(self, matrix_kernel):
         self.matrix_kernel = matrix_kernel
+        self._ref: tuple[int, int, int] | None = None
+
+    @property
+    def ref(self) -> tuple[int, int, int]:
+        """The kernel as the tasks take it (:func:`kernel_ref`), looked up once per process."""
+        if self._ref is None:
+            self._ref = kernel_ref(self.matrix_kernel)
+        return self._ref
+
+    def __getstate__(self):
+        return {"matrix_kernel": self.matrix_kernel, "_ref": None}  # addresses mean nothing in another process
 
     def ws_search(self, d, ctx, s_hat, inc, early, block):
         """The whole workspace of design d (5.4)/(5.16): (lo, i_lo, hi, i_hi, evals, n_unreach, n_nonfinite, complete)."""
@@ -1108,7 +1205,7 @@ class Kernels:
         evals = nu = nn = 0
         rb = 1
         nthreads = _threads()
-        mk = self.matrix_kernel
+        mk = self.ref
         while start < last:
             blocks = [(a, min(last, a + block)) for a in range(start, min(last, start + rb * block), block)]
             split = 1 if len(blocks) >= nthreads else nthreads  # one block: share it between the threads
@@ -1140,7 +1237,7 @@ class Kernels:
         """
         fn = _compiled("sweep_chunk", ctx)
         nchunk = 64 if end - start > 4096 else 1
-        recs = _run_tasks(fn, [(self.matrix_kernel, a, b, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
+        recs = _run_tasks(fn, [(self.ref, a, b, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
                                for a, b in _ranges(start, end, nchunk)])
         best, bidx = -math.inf, -1
         for r in recs:
@@ -1164,7 +1261,7 @@ class Kernels:
         """
         fn = _compiled("exhaustive_chunk", ctx)
         nchunk = 64 if end - start > 64 else 1
-        recs = _run_tasks(fn, [(self.matrix_kernel, a, b, start, ctx, values) for a, b in _ranges(start, end, nchunk)])
+        recs = _run_tasks(fn, [(self.ref, a, b, start, ctx, values) for a, b in _ranges(start, end, nchunk)])
         return tuple(sum(r[i] for r in recs) for i in range(4))
 
 
