@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from isocull.designspace import Axis, DesignSpace, grid_values
 from isocull.errors import ExpressionError, StudyError
-from isocull.expressions import STACK, evaluate
+from isocull.expressions import STACK, evaluate, names_read
 from isocull.kernels import advance, decode_a, decode_next, digits_of
 from isocull.robots import margin_forearm
 
@@ -124,11 +124,11 @@ def test_odometer_digits_equal_division(sizes, data):
         assert tuple(dig) == (tuple(int(x) for x in np.unravel_index(d, sizes)) if sizes else ())
 
 
-_DERIVED_CHOICES = ["a", "2*c", "a*b", "c + d", "sqrt(abs(b)) - a", "e / 3"]
+_DERIVED_CHOICES = ["a", "2*c", "a*b", "c + d", "sqrt(abs(b)) - a", "e / 3", "cos(d) * f + pi", "b"]
 _CONSTRAINTS = ["a + b < 3.5", "d > -1", "c * a <= 2"]
 
 
-def _sweep_decodes(n, alive, tail, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code, consts):
+def _sweep_decodes(n, alive, tail, tab, tsl, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code, consts):
     """Mismatches between kernels.decode_next over a sweep (dead designs skipped) and decode_a, design by design."""
     p = np.empty(template.shape[0])
     q = np.empty(template.shape[0])
@@ -146,8 +146,8 @@ def _sweep_decodes(n, alive, tail, slots, sizes, offs, vals, template, sj_slot, 
                 low = k
         if not alive[d]:
             continue
-        ok1 = decode_next(dig, low, tail, slots, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p, sjv,
-                          stk)
+        ok1 = decode_next(dig, low, tail, tab, tsl, slots, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p,
+                          sjv, stk)
         low = sizes.shape[0]
         ok2 = decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, q, sjq, stk)
         for i in range(p.shape[0]):
@@ -193,10 +193,10 @@ def test_incremental_decode_equals_the_whole_decode(nax, derived_src, constraint
     alive = rng.random(ds.size) < 0.6
     tail = ds.code[ds.tail_pc:].copy() if ds.tail_pc >= 0 else ds.code[:0].copy()
     for conv in (0, 1):
-        assert _SWEEP_DECODES[0](ds.size, alive, tail, slots, sizes, offs, vals, ds.template, sj_slot, sj_fixed, conv,
-                                 ds.code, ds.consts) == 0
-    forward = any(k in derived and free.index(k) >= free.index(t) for t, src in derived.items() for k in free
-                  if k in src.replace("sqrt", "").replace("abs", ""))
+        assert _SWEEP_DECODES[0](ds.size, alive, tail, np.ascontiguousarray(ds.tail_table), ds.tail_table_slots, slots,
+                                 sizes, offs, vals, ds.template, sj_slot, sj_fixed, conv, ds.code, ds.consts) == 0
+    forward = any(k in derived and free.index(k) >= free.index(t) for t, src in derived.items() for k in names_read(src)
+                  if k in free)
     assert (ds.tail_pc == -1) == forward
 
 
@@ -208,3 +208,23 @@ def test_tail_split_keeps_the_order_and_refuses_forward_references():
     assert tail_split((("a", "b"), ("b", "eta")), "eta") is None  # a reads b before it is assigned
     assert tail_split((("a", "a + 1"),), "eta") is None
     assert tail_split((), "eta") == ([], [])
+
+
+def test_values_of_the_last_axis_alone_are_tabulated_once():
+    """DesignSpace.tail_table: the tail's assignments reading only the last axis, fixed values and constants
+    (a tie, a function of it, a chain of those) are its columns, row i at the last axis's i-th value, equal
+    to the whole decode's; one reading another axis stays in the program (which runs after the table)."""
+    axes = [Axis.of("a", [0.5, 1.0]), Axis.of("c", [0.1, 0.7, 1.3])]
+    params = ["a", "b", "c", "d", "e", "f"]
+    derived = {"b": "c", "d": "cos(b) * f + pi", "e": "a * d"}
+    ds = DesignSpace.build(axes, params, {"f": 2.0}, derived, ["e < 100"])
+    assert [n for n, i in ds.slots.items() if i in ds.tail_table_slots] == ["b", "d"]
+    for d in range(ds.size):
+        vals, _ok = ds.decode(d)
+        row = ds.tail_table[ds.unravel(d)[-1]]
+        assert list(row) == [vals["b"], vals["d"]]
+    # the program after the table: e (it reads a) and the constraint
+    tail = ds.code[ds.tail_pc:]
+    assert tail[-1] == 0 and len(tail) > 1 and ds.tail_pc > 0
+    plain = DesignSpace.build(axes, params, {"f": 2.0, "b": 0.0, "d": 0.0}, {"e": "a * c"})
+    assert plain.tail_table.shape == (3, 0) and plain.tail_table_slots.shape == (0,)

@@ -268,3 +268,27 @@ def test_6x6_results_do_not_depend_on_the_thread_count():
         numba.set_num_threads(old)
     assert sum(r["value"] > 0 for r in out[1]) >= 2
     assert all(v == out[1] for v in out.values())
+
+
+def test_cos_and_sin_of_the_angles_are_computed_once_per_value_of_eta():
+    """The kernel reads cos, sin of η1, η2 from p (Stewart.parameter_extra); in §5.4's parametrization, where η
+    is the last axis and η2 = η1, the design decoder tabulates them once per value of η (tail_table), and
+    they are not reported as design values."""
+    st = load_study(study_path("table-5.5")).coarse(4, 4)
+    p = Problem.from_study(st)
+    ds = p.design
+    cols = {n: list(ds.tail_table_slots).index(i) for n, i in ds.slots.items() if i in ds.tail_table_slots}
+    assert set(cols) == {"eta2", "cos_eta1", "sin_eta1", "cos_eta2", "sin_eta2"}
+    eta = ds.axes[-1].values
+    assert ds.axes[-1].name == "eta1"
+    assert list(ds.tail_table[:, cols["cos_eta1"]]) == [math.cos(e) for e in eta]
+    assert list(ds.tail_table[:, cols["sin_eta2"]]) == [math.sin(e) for e in eta]
+    res = cull(st)
+    assert not {"cos_eta1", "sin_eta1", "cos_eta2", "sin_eta2"} & set(res.optimum)
+    rob = Stewart.from_values(res.optimum)
+    v = rob.vector()
+    assert len(v) == len(Stewart.parameters) + 4 and v[-4] == math.cos(rob.eta1) and v[-1] == math.sin(rob.eta2)
+    bad = st.model_copy(update={"design": st.design.model_copy(update={"derived": {**st.design.derived,
+                                                                                   "cos_eta1": "0.5"}})})
+    with pytest.raises(Exception, match="cos_eta1.*computed by stewart"):
+        Problem.from_study(bad)

@@ -119,6 +119,23 @@ def test_robot_from_an_installed_entry_point(tmp_path, monkeypatch):
     assert cull(st).optimum == {"l": 2.0}
 
 
+def test_robot_values_computed_once_per_design(tmp_path):
+    """``parameter_extra``: values of the parameters the kernel reads after them, computed by the design decoder
+    (as a study's derived parameters) and by ``vector()``; kept out of the reported optimum, and not a name a
+    study may assign."""
+    own = 'l: float = 1.0\n    parameter_extra: ClassVar[dict] = {"half": "0.5 * l"}'
+    kernel = ARM.replace("SCALE * l ", "p[1]").replace("l: float = 1.0", own)
+    (tmp_path / "my_arm.py").write_text(kernel)
+    (tmp_path / "study.toml").write_text(STUDY)
+    res = cull(load_study(tmp_path / "study.toml"))
+    assert res.optimum == {"l": 2.0} and res.value == pytest.approx(1.0)  # J = Diag(1, l/2), as the tutorial's
+    rob = get_robot(str(tmp_path / "my_arm.py") + ":MyArm")
+    assert list(rob(l=3.0).vector()) == [3.0, 1.5]
+    assert rob(l=3.0).matrix("jacobian", [0.0, 0.5])[0][1, 1] == 1.5
+    (tmp_path / "study.toml").write_text(STUDY + '\n[design.derived]\nhalf = "l"\n')
+    assert main(["run", str(tmp_path / "study.toml")]) == 2
+
+
 BAD = {
     "no such file": ("robot = 'nothere.py:MyArm'", None, "no such file"),
     "no such class": ("robot = 'my_arm.py:Other'", None, "defines no 'Other'"),
@@ -149,6 +166,9 @@ BAD = {
         MyArm.matrices["boom"] = MatrixSpec(2, 2, _untyped, "", "serial")
         '''), "does not compile"),
     "bad spec": (None, '\nMyArm.matrices["boom"] = MatrixSpec(9, 2, _jacobian, "", "serial")\n', "rows and cols"),
+    "parameter_extra reads an unknown name": (None, '\nMyArm.parameter_extra = {"h": "0.5 * k"}\n',
+                                              "parameter_extra 'h'"),
+    "parameter_extra names a parameter": (None, '\nMyArm.parameter_extra = {"l": "2 * l"}\n', "already a parameter"),
 }
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from isocull.errors import StudyError
-from isocull.expressions import STACK, compile_program, names_read, run_program
+from isocull.expressions import CONSTANTS, FUNCTIONS, STACK, compile_program, names_read, run_program
 
 __all__ = ["Axis", "DesignSpace", "grid_values"]
 
@@ -99,6 +99,25 @@ def tail_split(derived: tuple[tuple[str, str], ...], last: str) -> tuple[list, l
     return rest, tail
 
 
+def table_split(tail: list, last: str, fixed: set[str]) -> tuple[list, list]:
+    """(table, rest): the tail's assignments that depend on the last axis alone, and the others.
+
+    An assignment belongs to the table if it reads only the last axis, fixed parameters, constants
+    and values already in the table: it then takes one value per value of the last axis, computed
+    once (:attr:`DesignSpace.tail_table`) instead of once per design of a sweep (a tie ``eta2 =
+    eta1``, a robot's ``cos(eta1)``). The rest keep their order; none of the table reads one of them.
+    """
+    known = {last} | set(fixed) | set(CONSTANTS) | set(FUNCTIONS)
+    table, rest = [], []
+    for n, src in tail:
+        if names_read(src) <= known:
+            table.append((n, src))
+            known.add(n)
+        else:
+            rest.append((n, src))
+    return table, rest
+
+
 @dataclass(frozen=True)
 class DesignSpace:
     """A product of axes with ties, derived values and constraints, indexed lazily.
@@ -120,7 +139,14 @@ class DesignSpace:
     consts: NDArray[np.float64] = field(default_factory=lambda: np.zeros(1), repr=False)
     #: Where the program's part that depends on the last (fastest) axis begins (−1: none can be
     #: split off): the derived values that read it, then every constraint (:func:`tail_split`).
+    #: With a :attr:`tail_table`, the program from here is one of its own after the whole program's
+    #: end: the tail's assignments not in the table, then every constraint.
     tail_pc: int = -1
+    #: The tail's values that depend on the last axis alone (:func:`table_split`): row i holds them at
+    #: the last axis's i-th value, computed by the design program itself; (n, 0) if there are none.
+    tail_table: NDArray[np.float64] = field(default_factory=lambda: np.zeros((1, 0)), repr=False)
+    #: The parameter slot of each column of :attr:`tail_table`.
+    tail_table_slots: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64), repr=False)
 
     @classmethod
     def build(
@@ -167,19 +193,33 @@ class DesignSpace:
             template[slots[n]] = float(v)
         code, consts = compile_program(list(derived.items()), list(constraints), slots)  # validates
         tail_pc = -1
+        table: list = []
         order = tail_split(tuple(derived.items()), axes[-1].name)
         if order is not None:
             rest, tail = order
+            table, others = table_split(tail, axes[-1].name, set(fixed))
             pcs: list[int] = []
-            code, consts = compile_program([*rest, *tail], list(constraints), slots, pcs)
-            tail_pc = pcs[len(rest)]
+            code, consts = compile_program([*rest, *tail], list(constraints), slots, pcs,
+                                           more=[(others, list(constraints))] if table else ())
+            tail_pc = pcs[-1] if table else pcs[len(rest)]
         missing = [
             n for n in parameters if n not in seen and n not in derived and math.isnan(template[slots[n]])
         ]
         if missing:
             raise StudyError("robot_parameters", sorted(missing), "parameters without a value, axis or derivation")
+        tab_slots = np.array([slots[n] for n, _ in table], dtype=np.int64)
+        tab = np.zeros((len(axes[-1]), len(table)))
+        if table:  # the whole program at each value of the last axis (the other axes at their first values)
+            p = template.copy()
+            for a in axes:
+                p[slots[a.name]] = a.values[0]
+            stk = np.empty(STACK)
+            for i, v in enumerate(axes[-1].values):
+                p[slots[axes[-1].name]] = v
+                run_program(code, consts, p, stk)
+                tab[i] = p[tab_slots]
         return cls(tuple(axes), dict(slots), template, tuple(derived.items()), tuple(constraints), code, consts,
-                   tail_pc)
+                   tail_pc, tab, tab_slots)
 
     # -- sizes and indexing -------------------------------------------------
     @property

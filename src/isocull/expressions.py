@@ -165,7 +165,7 @@ _BIN_OPS = (4, 5, 6, 7)
 
 def compile_program(
     derived: Sequence[tuple[str, str]], constraints: Sequence[str], slots: Mapping[str, int],
-    pcs: list[int] | None = None,
+    pcs: list[int] | None = None, more: Sequence[tuple[Sequence[tuple[str, str]], Sequence[str]]] = (),
 ) -> tuple[np.ndarray, np.ndarray]:
     """Compile derived assignments (in order) and constraints to (code int64[:], consts float64[:]).
 
@@ -173,7 +173,9 @@ def compile_program(
     flag if a constraint is false (NaN compares false, so a NaN makes a design infeasible).
     ``pcs``, if given, receives the code offset where each derived assignment starts and then
     where the constraints start: the program from such an offset on is a program too (the
-    constants are indexed in the one ``consts`` array).
+    constants are indexed in the one ``consts`` array). Each (derived, constraints) of ``more``
+    is compiled after the program's end as a program of its own, sharing ``consts``; ``pcs``
+    then also receives where each begins.
     """
     code: list[int] = []
     consts: list[float] = []
@@ -253,28 +255,35 @@ def compile_program(
     def slot(node: ast.AST) -> int | None:
         return slots[node.id] if isinstance(node, ast.Name) and node.id in slots else None
 
-    for name, src in derived:
+    def body(derived: Sequence[tuple[str, str]], constraints: Sequence[str], marks: list[int] | None) -> None:
+        for name, src in derived:
+            if marks is not None:
+                marks.append(len(code))
+            tree = parse(src, f"design.derived.{name}", False)
+            if slot(tree) is not None:
+                code.extend((_COPY, slot(tree), slots[name]))
+            elif (isinstance(tree, ast.BinOp) and _ARITH[type(tree.op)] in _BIN_OPS
+                  and slot(tree.left) is not None and slot(tree.right) is not None):
+                code.extend((_BIN, _ARITH[type(tree.op)], slot(tree.left), slot(tree.right), slots[name]))
+            else:
+                emit(tree)
+                code.extend((_STORE, slots[name]))
+                push(-1)
+        if marks is not None:
+            marks.append(len(code))
+        for i, src in enumerate(constraints):
+            emit(parse(src, f"design.constraints[{i}]", True))
+            code.append(_CHECK)
+            push(-1)
+        code.append(_END)
+
+    body(derived, constraints, pcs)
+    for d2, c2 in more:
         if pcs is not None:
             pcs.append(len(code))
-        tree = parse(src, f"design.derived.{name}", False)
-        if slot(tree) is not None:
-            code.extend((_COPY, slot(tree), slots[name]))
-        elif (isinstance(tree, ast.BinOp) and _ARITH[type(tree.op)] in _BIN_OPS
-              and slot(tree.left) is not None and slot(tree.right) is not None):
-            code.extend((_BIN, _ARITH[type(tree.op)], slot(tree.left), slot(tree.right), slots[name]))
-        else:
-            emit(tree)
-            code.extend((_STORE, slots[name]))
-            push(-1)
-    if pcs is not None:
-        pcs.append(len(code))
-    for i, src in enumerate(constraints):
-        emit(parse(src, f"design.constraints[{i}]", True))
-        code.append(_CHECK)
-        push(-1)
+        body(d2, c2, None)
     if depth[1] > STACK:
         raise ExpressionError("design", depth[1], f"expressions nest too deeply (stack {depth[1]} > {STACK})")
-    code.append(_END)
     return np.array(code, dtype=np.int64), np.array(consts if consts else [0.0], dtype=np.float64)
 
 

@@ -214,21 +214,30 @@ def decode_digits(dig, slots, offs, vals, template, sj_slot, sj_fixed, conv, cod
     return _derive(sj_slot, sj_fixed, conv, code, consts, p, sjv, stk)
 
 @njit(cache=True, error_model="numpy", inline="always")
-def decode_next(dig, low, tail, slots, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p, sjv, stk):
+def decode_next(dig, low, tail, tab, tslots, slots, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p, sjv,
+                stk):
     """:func:`decode_digits`, or only its last axis's part when that is all that changed.
 
     ``low`` is the first digit changed since p, sjv were last decoded (−1 before the first);
     ``tail`` the program from the derived values that read the last axis on, with every
-    constraint (:attr:`isocull.designspace.DesignSpace.tail_pc`; an empty array: no split). When
-    only the last digit changed, the other parameters in p are this design's already (p is read
-    only by a robot kernel), so the last axis's value and ``tail`` give the same p, sjv and
-    feasibility as the whole decode, in a third of the time (Table 5.5: 58 → 17 ns).
+    constraint (:attr:`isocull.designspace.DesignSpace.tail_pc`; an empty array: no split), and
+    ``tab``, ``tslots`` the values of it that depend on the last axis alone, one row per value of
+    that axis (:attr:`~isocull.designspace.DesignSpace.tail_table`; ``tail`` is then the rest of it).
+    When only the last digit changed, the other parameters in p are this design's already (p is
+    read only by a robot kernel), so the last axis's value, its row of the table and ``tail`` give
+    the same p, sjv and feasibility as the whole decode, in a third of the time (Table 5.5: 58 →
+    17 ns; with its tie η₂ = η₁ and the Stewart kernel's cos, sin of η₁, η₂ in the table, 4 ns).
     """
     last = slots.shape[0] - 1
     if tail.shape[0] == 0 or low < last:
         return decode_digits(dig, slots, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p, sjv, stk)
-    p[slots[last]] = vals[offs[last] + dig[last]]
-    ok = run_program(tail, consts, p, stk)
+    i = dig[last]
+    p[slots[last]] = vals[offs[last] + i]
+    for j in range(tslots.shape[0]):
+        p[tslots[j]] = tab[i, j]
+    ok = True
+    if tail.shape[0] > 1:  # more than the end: assignments not in the table, or constraints
+        ok = run_program(tail, consts, p, stk)
     for j in range(sj_slot.shape[0]):
         if sj_slot[j] >= 0:  # the fixed ones are as the whole decode left them
             s = p[sj_slot[j]]
@@ -247,7 +256,7 @@ def tail_program(code, ip):
 
 @njit(cache=True, error_model="numpy")
 def decode(d, ctx, p, sjv, stk):
-    slots, sizes, offs, vals, template, poses, sj_slot, sj_fixed, T, st, ip, fp, code, consts, _order = ctx
+    slots, sizes, offs, vals, template, poses, sj_slot, sj_fixed, T, st, ip, fp, code, consts, _order, _tab, _tsl = ctx
     return decode_a(d, slots, sizes, offs, vals, template, sj_slot, sj_fixed, ip[I_CONV], code, consts, p, sjv, stk)
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -457,8 +466,9 @@ def _chunk_arrays(ctx):
     code and consts are copied (thread-local): run_program is a call, a call's array
     arguments get reference counts, and counts on shared arrays make the threads contend.
     """
-    slots, sizes, offs, vals, _tp, _ps, sj_slot, sj_fixed, T, st, ip, fp, code, consts, _order = ctx
-    return slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code.copy(), consts.copy(), ip[I_CONV]
+    slots, sizes, offs, vals, _tp, _ps, sj_slot, sj_fixed, T, st, ip, fp, code, consts, _order, tab, tsl = ctx
+    return (slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code.copy(), consts.copy(), ip[I_CONV], tab,
+            tsl)
 
 @njit(cache=True, error_model="numpy")
 def _scratch(ctx):
@@ -648,7 +658,7 @@ def _sweep_chunk(sh, kref, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
     p = np.empty(template.shape[0])
     sjv = np.empty(max(ctx[6].shape[0], 1))
     stk = np.empty(STACK)
-    slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
+    slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv, tab, tsl = _chunk_arrays(ctx)
     cert = _certificates(ip)
     m = sh.m
     n = sh.n
@@ -692,7 +702,8 @@ def _sweep_chunk(sh, kref, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
         present += 1
         if d == inc:
             continue
-        decode_next(dig, low, tail, slots, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv, stk)
+        decode_next(dig, low, tail, tab, tsl, slots, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv,
+                    stk)
         low = nax
         u = ub[e]
         l = lb[e] if kind == INDEX_GII else np.float32(0.0)
@@ -751,7 +762,7 @@ def _alive_chunk(d0, d1, ctx, alive, base):
     stk = np.empty(STACK)
     cnt = 0
     first = -1
-    slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
+    slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv, tab, tsl = _chunk_arrays(ctx)
     dig = np.empty(sizes.shape[0], dtype=np.int64)
     digits_of(d0, sizes, dig)
     tail = tail_program(code_, ip)
@@ -760,8 +771,8 @@ def _alive_chunk(d0, d1, ctx, alive, base):
     for d in range(d0, d1):
         if d > d0:
             low = advance(sizes, dig)  # decoded every design: what changed since the last one
-        ok = decode_next(dig, low, tail, slots, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p, sjv,
-                         stk)
+        ok = decode_next(dig, low, tail, tab, tsl, slots, offs, vals, template, sj_slot, sj_fixed, conv, code_, consts, p,
+                         sjv, stk)
         low = nax
         alive[d - base] = 1 if ok else 0
         if ok:
@@ -787,7 +798,7 @@ def _exhaustive_chunk(sh, kref, d0, d1, start, ctx, values):
     p = np.empty(template.shape[0])
     sjv = np.empty(max(ctx[6].shape[0], 1))
     stk = np.empty(STACK)
-    slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv = _chunk_arrays(ctx)
+    slots, sizes, offs, vals, sj_slot, sj_fixed, T, st, ip, fp, code_, consts, conv, tab, tsl = _chunk_arrays(ctx)
     xv = np.empty(poses.shape[1])
     evals = 0
     nu = 0
@@ -910,7 +921,7 @@ _I1 = types.int64[::1]
 #: typeof(:attr:`isocull.study.Problem.ctx`), the same for every study (tests/test_cache.py): a task's
 #: signature is known once the study's matrix shape is (its robot class says), so compiling can start
 #: before the problem is built.
-CTX_TYPE = types.Tuple((_I1, _I1, _I1, _F1, _F1, _F2, _I1, _F1, _F2, _F1, _I1, _F1, _I1, _F1, _I1))
+CTX_TYPE = types.Tuple((_I1, _I1, _I1, _F1, _F1, _F2, _I1, _F1, _F2, _F1, _I1, _F1, _I1, _F1, _I1, _F2, _I1))
 _F8 = types.float64
 _SVD_ARGS = (_F2, types.int64, types.int64, _F2, _F1, _F1)
 

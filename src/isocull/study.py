@@ -307,7 +307,8 @@ class Problem:
     def design_values(self, d: int) -> dict[str, float]:
         """Named values of design d: its axes, derived parameters and scaling variables."""
         vals, _ = self.design.decode(d)
-        keep = set(self.design.names) | {n for n, _ in self.design.derived}
+        own = set(getattr(self.robot, "parameter_extra", {}))  # the robot's, not the study's
+        keep = (set(self.design.names) | {n for n, _ in self.design.derived}) - own
         return {n: v for n, v in vals.items() if n in keep}
 
     @classmethod
@@ -319,14 +320,22 @@ class Problem:
         conv = Convention.parse(sc.convention or spec.convention)
         joint_dim, task_dim = (n, m) if conv == Convention.SERIAL else (m, n)
 
-        # parameter vector: robot parameters, then scaling design variables
-        params = list(robot.parameters)
+        # parameter vector: robot parameters, the robot's own derived values (parameter_extra), then
+        # scaling design variables
+        extra = dict(getattr(robot, "parameter_extra", {}))
+        for where, names in (("design.axes", study.design.axes), ("design.derived", study.design.derived),
+                             ("robot_parameters", study.robot_parameters)):
+            for name in names:
+                if name in extra:
+                    raise StudyError(f"{where}.{name}", name,
+                                     f"is computed by {robot.name} itself (parameter_extra: {extra[name]!r})")
+        params = [*robot.parameters, *extra]
         joint = list(sc.joint) if sc.joint is not None else [1.0] * joint_dim
         if len(joint) != joint_dim:
             raise ShapeError("scaling.joint", (len(joint),), f"({joint_dim},): one entry per {'joint' if conv != Convention.MASS else 'force'} axis of the {m}×{n} {study.matrix}")
         for j, v in enumerate(joint):
             if isinstance(v, str):
-                if v in robot.parameters:
+                if v in robot.parameters or v in extra:
                     raise StudyError(f"scaling.joint[{j}]", v, "names a robot parameter; use a new variable name")
                 if v not in params:
                     params.append(v)
@@ -367,7 +376,7 @@ class Problem:
             if k in study.design.axes or k in study.design.derived:
                 raise StudyError(f"robot_parameters.{k}", v, "is also a design axis or derived parameter")
             fixed[k] = v
-        design = DesignSpace.build(axes, params, fixed, study.design.derived, study.design.constraints)
+        design = DesignSpace.build(axes, params, fixed, {**study.design.derived, **extra}, study.design.constraints)
         if design.size > 2**40:
             raise StudyError("design.axes", design.size, "more than 2⁴⁰ designs")
 
@@ -441,6 +450,7 @@ class Problem:
             ip, np.array([alpha]),
             design.code, design.consts,
             workspace.order,
+            np.ascontiguousarray(design.tail_table), design.tail_table_slots,
         )
         initial = design.center()
         if study.design.initial:

@@ -19,10 +19,12 @@ import hashlib
 import importlib.util
 import re
 import sys
+from collections.abc import Mapping
 from importlib.metadata import entry_points
 from pathlib import Path
 
-from isocull.errors import RobotNotFound, StudyError
+from isocull.errors import ExpressionError, RobotNotFound, StudyError
+from isocull.expressions import translate
 from isocull.robots.base import MatrixSpec, Robot, RobotBase
 from isocull.robots.five_bar import FiveBar
 from isocull.robots.five_bar_3dof import FiveBar3
@@ -84,6 +86,18 @@ def validate_robot(cls: object, label: str) -> type:
     pose = cls.pose
     if not isinstance(pose, tuple) or not pose or not all(isinstance(x, str) for x in pose):
         raise bad(f"class {cls.__name__}: pose must be a non-empty tuple of coordinate names, got {pose!r}")
+    extra = getattr(cls, "parameter_extra", {})
+    if not isinstance(extra, Mapping) or not all(isinstance(k, str) and isinstance(v, str) for k, v in extra.items()):
+        raise bad(f"class {cls.__name__}: parameter_extra must map names to expressions (str → str), got {extra!r}")
+    known = set(cls.parameters)
+    for k, v in extra.items():
+        if k in known or k in pose:
+            raise bad(f"class {cls.__name__}: parameter_extra {k!r} is already a parameter or pose coordinate")
+        try:
+            translate(v, {n: i for i, n in enumerate(known)}, f"{cls.__name__}.parameter_extra.{k}")
+        except ExpressionError as exc:
+            raise bad(f"class {cls.__name__}: parameter_extra {k!r}: {exc.reason}") from None
+        known.add(k)
     if not isinstance(cls.matrices, dict) or not cls.matrices:
         raise bad(f"class {cls.__name__}: matrices must be a non-empty dict of MatrixSpec")
     for key, spec in cls.matrices.items():

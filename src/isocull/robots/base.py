@@ -9,9 +9,13 @@ A matrix kernel is a Numba ``@njit`` function::
 
     kernel(p: float64[:], x: float64[:], out: float64[:, :]) -> float
 
-``p`` is the parameter vector laid out as ``parameters`` (plus, after it, any
-scaling design variables, which the kernel ignores; read only: a design sweep keeps the values
-that did not change from one design to the next in it), ``x`` the pose laid out as
+``p`` is the parameter vector laid out as ``parameters``, then the values named in
+``parameter_extra`` if the robot declares them (plus, after those, any scaling design variables,
+which the kernel ignores; read only: a design sweep keeps the values that did not change from one
+design to the next in it). ``parameter_extra`` maps each name to an expression of the parameters
+(and of the names before it; :mod:`isocull.expressions`), which the design decoder evaluates once
+per design, as it does a study's derived parameters: work the kernel would otherwise repeat at
+every pose (the Stewart platform's cos and sin of its angles η₁, η₂). ``x`` the pose laid out as
 ``pose``, followed by the columns named in ``pose_extra`` if the robot declares them:
 values its classmethod ``prepare_poses(points) -> (M, e) array`` computes once per workspace
 (e.g. a platform's rotation matrix from its angles), so the kernel need not recompute them
@@ -33,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from isocull.errors import StudyError
+from isocull.expressions import evaluate
 
 __all__ = ["MatrixSpec", "Robot", "RobotBase"]
 
@@ -91,6 +96,7 @@ class RobotBase:
     defaults: ClassVar[Mapping[str, float]] = _FromFields("defaults")  # type: ignore[assignment]
     pose: ClassVar[tuple[str, ...]]
     pose_extra: ClassVar[tuple[str, ...]] = ()
+    parameter_extra: ClassVar[Mapping[str, str]] = {}
     matrices: ClassVar[Mapping[str, MatrixSpec]]
 
     @classmethod
@@ -99,8 +105,11 @@ class RobotBase:
         return np.empty((points.shape[0], 0))
 
     def vector(self) -> NDArray[np.float64]:
-        """Parameter vector in kernel order."""
-        return np.array([float(getattr(self, n)) for n in self.parameters])
+        """Parameter vector in kernel order: the parameters, then the ``parameter_extra`` values."""
+        vals = {n: float(getattr(self, n)) for n in self.parameters}
+        for n, src in self.parameter_extra.items():
+            vals[n] = float(evaluate(src, vals, f"{self.name}.parameter_extra.{n}"))
+        return np.array(list(vals.values()))
 
     @classmethod
     def spec(cls, matrix: str) -> MatrixSpec:

@@ -86,10 +86,7 @@ MIRROR_ACTUATORS = (1, 0, 5, 4, 3, 2)
 @njit(cache=True, error_model="numpy")
 def _jacobian(p, x, out):
     l1, l2, l3, l4, l5, l6, l7 = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
-    cb = math.cos(p[7])
-    sb = math.sin(p[7])
-    cp = math.cos(p[8])
-    sp = math.sin(p[8])
+    cb, sb, cp, sp = p[12], p[13], p[14], p[15]  # cos, sin of η1 and η2 (parameter_extra: once per design)
     left = p[9]
     right = p[10]
     umax = p[11]
@@ -285,6 +282,8 @@ class Inoue(RobotBase):
     ujoint_max: float = math.inf
 
     name: ClassVar[str] = "inoue"
+    parameter_extra: ClassVar[dict[str, str]] = {"cos_eta1": "cos(eta1)", "sin_eta1": "sin(eta1)",
+                                                 "cos_eta2": "cos(eta2)", "sin_eta2": "sin(eta2)"}
     pose: ClassVar[tuple[str, ...]] = ("x", "y", "z", "tip", "sweep", "roll")
     pose_extra: ClassVar[tuple[str, ...]] = ("c00", "c01", "c10", "c11", "c20", "c21")
 

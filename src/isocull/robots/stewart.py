@@ -101,20 +101,15 @@ def _jacobian(p, x, out):
     """J of (A.77) at pose x into out[:6, :6]; returns the largest leg-length violation (0: reachable).
 
     Straight-line code, one :func:`_leg` per leg (the loop over legs with its per-leg branches
-    cost 20 % more), and cos/sin of η2 reused when η2 = η1 (§5.4's similar platform); the
-    arithmetic is that of :func:`stewart_geometry`'s points, operation for operation. ``_leg`` is
+    cost 20 % more); cos and sin of η1 and η2 are the robot's ``parameter_extra`` (p[11:15]),
+    computed once per design by the design decoder instead of at every pose (in a sweep over η,
+    once per value of η: :attr:`isocull.designspace.DesignSpace.tail_table`); the arithmetic is
+    that of :func:`stewart_geometry`'s points, operation for operation. ``_leg`` is
     a compiled function that LLVM inlines, not one inlined by Numba: 0.4 s less to compile, and
     Table 5.5's certified sweep and workspace search 3 % faster (2026-12-18, docs/benchmarks.md).
     """
     l1, l4, l5, l6, l7, l8 = p[0], p[1], p[2], p[3], p[4], p[5]
-    cb = math.cos(p[6])
-    sb = math.sin(p[6])
-    if p[7] == p[6]:
-        cp = cb
-        sp = sb
-    else:
-        cp = math.cos(p[7])
-        sp = math.sin(p[7])
+    cb, sb, cp, sp = p[11], p[12], p[13], p[14]  # cos, sin of η1 and η2 (parameter_extra)
     qmin = p[9]
     qmax = p[10]
     # base pair k: direction φ = 0, +η1, −η1 from −j; centre r(sin φ, −cos φ), half-offset l1(cos φ, sin φ)
@@ -201,6 +196,8 @@ class Stewart(RobotBase):
     q_max: float = math.inf
 
     name: ClassVar[str] = "stewart"
+    parameter_extra: ClassVar[dict[str, str]] = {"cos_eta1": "cos(eta1)", "sin_eta1": "sin(eta1)",
+                                                 "cos_eta2": "cos(eta2)", "sin_eta2": "sin(eta2)"}
     pose: ClassVar[tuple[str, ...]] = ("x", "y", "z", "tip", "sweep", "roll")
     pose_extra: ClassVar[tuple[str, ...]] = ("c00", "c01", "c10", "c11", "c20", "c21")
 
