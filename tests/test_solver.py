@@ -2,12 +2,8 @@
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from isocull.cull import CullingSolver, cull, exhaustive
 from isocull.errors import CheckpointError
@@ -194,46 +190,3 @@ def test_prefetch_hint_compiles_for_any_layout_and_changes_nothing():
     before = a.copy()
     assert touch(a) == a[:, 0].sum() and touch(a[:, ::2]) == a[:, 0].sum() and touch(a.T.copy()[:1]) == 0.0
     assert np.array_equal(a, before)
-
-
-@functools.cache
-def _next_alive_njit():
-    from numba import njit
-
-    from isocull.kernels import next_alive
-
-    @njit
-    def call(alive, a, b):
-        return next_alive(alive, alive[: alive.shape[0] // 8 * 8].view(np.uint64), a, b)
-
-    return call
-
-
-def _next_alive(alive, a, b):
-    return _next_alive_njit()(alive, a, b)
-
-
-@settings(max_examples=300, deadline=None)
-@given(st.lists(st.sampled_from([0, 0, 0, 0, 0, 0, 0, 1]), min_size=0, max_size=200), st.integers(0, 7),
-       st.integers(0, 210), st.integers(0, 210))
-def test_next_alive_is_the_first_live_design(bits, offset, a, b):
-    """isocull.kernels.next_alive (the sweep's skip over dead designs, eight per load) against its definition,
-    on arrays starting at any byte offset (a state array's slice need not be 8-byte aligned)."""
-    buf = np.zeros(offset + len(bits), dtype=np.uint8)
-    alive = buf[offset:]
-    alive[:] = bits
-    b = min(b, len(bits))
-    a = min(a, b)
-    want = next((i for i in range(a, b) if alive[i]), b)
-    assert _next_alive(alive, a, b) == want
-
-
-def test_next_alive_finds_a_live_design_at_every_byte_of_a_word():
-    """Every position of one live design in 40, from every start before it, at offsets 0 and 3."""
-    for offset in (0, 3):
-        for pos in range(40):
-            buf = np.zeros(offset + 40, dtype=np.uint8)
-            alive = buf[offset:]
-            alive[pos] = 1
-            got = [_next_alive(alive, a, 40) for a in range(pos + 1)] + [_next_alive(alive, pos + 1, 40)]
-            assert got == [pos] * (pos + 1) + [40], (offset, pos)

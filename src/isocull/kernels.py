@@ -177,33 +177,6 @@ def advance(sizes, dig):
     return k
 
 
-#: A jump of more designs than this to the next live one recomputes the digits (:func:`digits_of`, one
-#: division per axis) instead of counting them up one design at a time (:func:`advance`).
-_JUMP = 16
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def next_alive(alive, words, a, b):
-    """The first e in [a, b) with alive[e] ≠ 0 (b if none); ``words`` is alive's first len // 8 · 8 bytes as uint64.
-
-    Eight designs per load where a run of dead ones allows it (13.7 M designs: 1 ms, against 6 ms
-    one design at a time)."""
-    i = a
-    while i < b and (i & 7) != 0:
-        if alive[i] != 0:
-            return i
-        i += 1
-    w = i >> 3
-    wb = min(b >> 3, words.shape[0])
-    while w < wb and words[w] == 0:
-        w += 1
-    if (w << 3) > i:
-        i = w << 3
-    while i < b and alive[i] == 0:
-        i += 1
-    return i
-
-
 @njit(cache=True, error_model="numpy", inline="always")
 def decode_digits(dig, slots, offs, vals, template, sj_slot, sj_fixed, conv, code, consts, p, sjv, stk):
     """:func:`decode_a` from the design's digits (:func:`digits_of`, :func:`advance`): the same p, sjv, feasibility."""
@@ -226,7 +199,7 @@ def decode_next(dig, low, tail, tab, tslots, slots, offs, vals, template, sj_slo
     When only the last digit changed, the other parameters in p are this design's already (p is
     read only by a robot kernel), so the last axis's value, its row of the table and ``tail`` give
     the same p, sjv and feasibility as the whole decode, in a third of the time (Table 5.5: 58 →
-    17 ns; with its tie η₂ = η₁ and the Stewart kernel's cos, sin of η₁, η₂ in the table, 4 ns).
+    17 ns; with its tie η₂ = η₁ in the table, a certified sweep spends 8 ns less per design).
     """
     last = slots.shape[0] - 1
     if tail.shape[0] == 0 or low < last:
@@ -679,26 +652,14 @@ def _sweep_chunk(sh, kref, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
     tail = tail_program(code_, ip)
     low = -1  # the first digit changed since the last decode (-1: none yet)
     nax = sizes.shape[0]
-    words = alive[:alive.shape[0] // 8 * 8].view(np.uint64)  # once per task: a view's reference count is shared
-    at = d0  # the design whose digits dig holds
-    nxt = d0
-    while nxt < d1:
-        e = nxt - base
-        if alive[e] == 0:  # dead designs are skipped eight at a time (late in a run a sweep has a few hundred alive)
-            nxt = base + next_alive(alive, words, e + 1, d1 - base)
+    for d in range(d0, d1):
+        if d > d0:
+            k = advance(sizes, dig)
+            if k < low:
+                low = k
+        e = d - base
+        if alive[e] == 0:
             continue
-        d = nxt
-        nxt += 1
-        if d - at > _JUMP:
-            digits_of(d, sizes, dig)
-            low = -1
-        else:
-            while at < d:
-                k = advance(sizes, dig)
-                if k < low:
-                    low = k
-                at += 1
-        at = d
         present += 1
         if d == inc:
             continue
