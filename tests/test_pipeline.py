@@ -208,3 +208,53 @@ def test_the_shape_is_a_constant_and_other_shapes_code_is_compiled_out():
         llvm = ours.inspect_llvm((typeof(sh), types.float64))
         assert ("_marker_2x2" in llvm) == ((m, n) == (2, 2)), (m, n)
         assert ("_marker_big" in llvm) == (m >= 4 and n >= 4), (m, n)
+
+
+@njit
+def _marker_general(x):
+    return x + 8.0
+
+
+@njit(inline="always")
+def _by_kind(general, x):
+    if general:
+        return _marker_general(x)
+    else:
+        return x
+
+
+def _kind_task(sh, x):
+    general = sh.general
+    return _by_kind(general, x)
+
+
+def test_the_scaling_kind_is_a_constant_too():
+    """Shape.general (a full task matrix T(x), not a diagonal one in the base frame) is bound like m and n: a
+    task compiled without it holds no general-scaling code; the two kinds are two types (two compiled tasks)."""
+    from numba import typeof, types
+
+    from isocull._pipeline import Shape
+
+    ours = njit(pipeline_class=EnginePipeline)(_kind_task)
+    for general in (False, True):
+        sh = Shape(6, 6, general)
+        assert ours(sh, 1.0) == (9.0 if general else 1.0)
+        llvm = ours.inspect_llvm((typeof(sh), types.float64))
+        assert ("_marker_general" in llvm) == general
+    assert typeof(Shape(6, 6)) != typeof(Shape(6, 6, True)) and typeof(Shape(6, 6)) == typeof(Shape(6, 6, False))
+
+
+def test_shape_of_a_problem_says_whether_its_scaling_is_general():
+    """kernels.shape_of: general for an end-effector frame or a rotated S'_R; not for none or a diagonal S_T."""
+    from isocull.kernels import shape_of
+    from isocull.study import Problem, parse_study
+
+    base = {"robot": "planar-rr", "matrix": "jacobian", "design": {"axes": {"l1": {"values": [1.0, 2.0]},
+                                                                            "l2": {"values": [1.0]}}},
+            "workspace": {"axes": {"x": {"values": [0.5]}, "y": {"values": [1.0]}}}}
+    kinds = {}
+    for name, scaling in (("none", {}), ("diagonal", {"task": [1.0, 2.0]}),
+                          ("rotated", {"task": [1.0, 2.0], "task_rotation_deg": 30.0})):
+        p = Problem.from_study(parse_study({**base, "scaling": scaling}))
+        kinds[name] = shape_of(p.ctx).general
+    assert kinds == {"none": False, "diagonal": False, "rotated": True}

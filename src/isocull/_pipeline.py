@@ -48,24 +48,31 @@ __all__ = ["EnginePipeline", "Shape", "ShapeType"]
 
 @dataclass(frozen=True)
 class Shape:
-    """The shape (m rows, n columns) of a design matrix, passed to the engine's tasks (its type is the constant)."""
+    """The shape (m rows, n columns) of a design matrix, passed to the engine's tasks (its type is the constant).
+
+    ``general``: the normalization is a full task matrix T(x) (an end-effector frame or a rotated S'_R),
+    not none or a diagonal one in the base frame; the tasks compile only the path their studies take
+    (the general one is ≈ 2.4 s of a 6 × 6 first compile, and most studies never run it).
+    """
 
     m: int
     n: int
+    general: bool = False
 
 
 class ShapeType(types.Type):
-    """Numba type of a :class:`Shape`: the values themselves (a task compiled for it knows m and n)."""
+    """Numba type of a :class:`Shape`: the values themselves (a task compiled for it knows m, n and the scaling kind)."""
 
-    def __init__(self, m: int, n: int) -> None:
+    def __init__(self, m: int, n: int, general: bool = False) -> None:
         self.m = int(m)
         self.n = int(n)
-        super().__init__(name=f"Shape({self.m}, {self.n})")
+        self.general = bool(general)
+        super().__init__(name=f"Shape({self.m}, {self.n}{', general' if self.general else ''})")
 
 
 @typeof_impl.register(Shape)
 def _typeof_shape(val, c):
-    return ShapeType(val.m, val.n)
+    return ShapeType(val.m, val.n, val.general)
 
 
 register_model(ShapeType)(models.OpaqueModel)
@@ -84,13 +91,14 @@ def _shape_attribute(name):
     overload_attribute(ShapeType, name)(typer)
 
 
-for _a in ("m", "n"):  # sh.m, sh.n outside the engine's pipeline (and in its own, before BindShape): constants
+for _a in ("m", "n", "general"):  # sh.m, sh.n, sh.general outside the engine's pipeline (and in its own, before BindShape)
     _shape_attribute(_a)
 
 
 @register_pass(mutates_CFG=False, analysis_only=False)
 class BindShape(FunctionPass):
-    """``sh.m`` / ``sh.n`` of a :class:`ShapeType` argument become constants, before the dead-branch pruning.
+    """``sh.m`` / ``sh.n`` / ``sh.general`` of a :class:`ShapeType` argument become constants, before the
+    dead-branch pruning.
 
     Numba prunes a branch whose condition compares constants (:func:`numba.core.analysis.dead_branch_prune`,
     which follows assignments back to a constant); an argument's value is not one, even when its type
@@ -109,7 +117,7 @@ class BindShape(FunctionPass):
         for blk in func_ir.blocks.values():
             for st in blk.body:
                 if not (isinstance(st, ir.Assign) and isinstance(st.value, ir.Expr) and st.value.op == "getattr"
-                        and st.value.attr in ("m", "n")):
+                        and st.value.attr in ("m", "n", "general")):
                     continue
                 d = ir_utils.guard(ir_utils.get_definition, func_ir, st.value.value)
                 if isinstance(d, ir.Arg) and isinstance(state.args[d.index], ShapeType):

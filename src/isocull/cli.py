@@ -134,7 +134,9 @@ def _begin_compile(study, tasks: tuple[str, ...]) -> None:
         spec = get_robot(study.robot).spec(study.matrix)
     except Exception:
         return
-    begin_compile(tasks, (int(spec.rows), int(spec.cols)))
+    sc = study.scaling  # a full T(x): an end-effector frame or a rotated S'_R (else none, or diagonal)
+    general = sc.task_frame == "end-effector" or sc.task_rotation is not None or sc.task_rotation_deg != 0.0
+    begin_compile(tasks, (int(spec.rows), int(spec.cols), general))
 
 
 def _run(args, out: Console, err: Console) -> int:
@@ -145,9 +147,9 @@ def _run(args, out: Console, err: Console) -> int:
     if args.method:
         study = study.model_copy(update={"method": args.method})
     if study.method != "exhaustive" and args.backend == "local" and args.address is None and args.workers is None:
-        from isocull.kernels import CULLING_TASKS
+        from isocull.kernels import tasks_needed
 
-        _begin_compile(study, CULLING_TASKS)
+        _begin_compile(study, tasks_needed(bool(study.design.constraints)))
     problem = Problem.from_study(study)
     show = not args.json and not args.quiet
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
@@ -264,15 +266,16 @@ def _reproduce(args, out: Console) -> int:
 
 def _demo(args, out: Console) -> int:
     from isocull.cull import cull, exhaustive
-    from isocull.kernels import ALL_TASKS, precompile
+    from isocull.kernels import precompile, tasks_needed
     from isocull.reproduce import study_path
     from isocull.study import Problem, load_study
 
     t0 = time.perf_counter()
     study = load_study(study_path("table-4.1-row1"))
-    _begin_compile(study, ALL_TASKS)  # both searches' tasks, in child processes while the problem is built
+    tasks = tasks_needed(bool(study.design.constraints), exhaustive=True)  # both searches' tasks
+    _begin_compile(study, tasks)  # in child processes while the problem is built
     problem = Problem.from_study(study)
-    precompile(ALL_TASKS, problem.ctx)  # both searches' tasks at once: in parallel where not cached yet
+    precompile(tasks, problem.ctx)  # at once: in parallel where not cached yet
     engine_s = time.perf_counter() - t0
     res = cull(problem)
     ex = exhaustive(problem)

@@ -35,7 +35,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from isocull.errors import CheckpointError
-from isocull.kernels import CULLING_TASKS, precompile
+from isocull.kernels import precompile, tasks_needed
 from isocull.result import LoopRow, Result, Status
 from isocull.study import Problem, Study
 
@@ -64,9 +64,11 @@ def _compile_time(problem: Problem) -> float:
     parallel processes) and trigger each with a tiny call; return the seconds it took (≈ 0 if cached)."""
     k = problem.kernels
     t0 = time.perf_counter()
-    precompile(CULLING_TASKS, problem.ctx)
+    constrained = bool(problem.design.constraints)  # without constraints the feasibility task never runs
+    precompile(tasks_needed(constrained), problem.ctx)
     alive = np.zeros(1, dtype=np.uint8)
-    k.init_alive(0, 1, problem.ctx, alive)
+    if constrained:
+        k.init_alive(0, 1, problem.ctx, alive)
     k.ws_search(0, problem.ctx, math.inf, -1, True, 1)  # stops after one pose: nothing beats ŝ = inf
     ub = np.full(1, np.inf, dtype=np.float32)
     lb = np.zeros(1, dtype=np.float32)
@@ -470,8 +472,6 @@ def exhaustive(problem: Problem, *, chunk: int = 1 << 16, callback: Callback | N
     p, k, ctx = problem, problem.kernels, problem.ctx
     N, M = p.design.size, p.workspace.size
     t0 = time.perf_counter()
-    alive = np.zeros(1, dtype=np.uint8)
-    k.init_alive(0, 1, ctx, alive)
     vals = np.empty(1)
     k.exhaustive(0, 1, ctx, vals)
     compile_s = time.perf_counter() - t0

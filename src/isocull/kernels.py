@@ -74,7 +74,8 @@ from isocull._svd import (CERT_MARGIN, MAX_DIM, extreme_sv_of, gram_diag_into, g
 from isocull.expressions import STACK, run_program
 from isocull.orientation import rotation_into
 
-__all__ = ["INDEX_GII", "INDEX_INERTIA", "INDEX_INVCOND", "KERNEL_SIGNATURE", "Kernels", "WS_START", "build_kernels"]
+__all__ = ["INDEX_GII", "INDEX_INERTIA", "INDEX_INVCOND", "KERNEL_SIGNATURE", "Kernels", "WS_START", "build_kernels",
+           "tasks_needed"]
 
 INDEX_GII = 0
 INDEX_INVCOND = 1
@@ -302,11 +303,13 @@ def _scale_diagonal(G, Gs, T, sjv, conv, m, n):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def scaled_matrix(mk, m, n, p, sjv, x, ip, fp, T, st, G, Gs, Tx):
+def scaled_matrix(mk, m, n, general, p, sjv, x, ip, fp, T, st, G, Gs, Tx):
     """(code, distance, Ĝ): the m × n design matrix at x, normalized (scaling module).
 
     code 0: reachable with finite entries; 1: unreachable (distance > 0, or NaN); 2: a
-    non-finite entry. Ĝ is G or Gs, valid for code 0. m and n are the task's constants.
+    non-finite entry. Ĝ is G or Gs, valid for code 0. m, n and ``general`` are the task's
+    constants (:class:`~isocull._pipeline.Shape`): without ``general`` a scaled study's T is
+    diagonal in the base frame (:func:`shape_of`), and only that path is compiled.
     """
     dist = mk(p, x, G)
     if dist != 0.0:
@@ -315,8 +318,9 @@ def scaled_matrix(mk, m, n, p, sjv, x, ip, fp, T, st, G, Gs, Tx):
     if ip[I_SCALED] != 0:
         conv = ip[I_CONV]
         H = Gs
-        if ip[I_DIAG] != 0 and ip[I_FRAME] == FRAME_BASE:
-            # T diagonal (the usual case: no S'_R)
+        if general:
+            pass
+        else:  # T diagonal (the usual case: no S'_R)
             ok = _scale_diagonal(G, Gs, T, sjv, conv, m, n)
             return (0 if ok else 2), 0.0, H
         TT = T
@@ -555,6 +559,7 @@ def _ws_scan(sh, mk, poses, order, p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, 
     kind = ip[I_INDEX]
     m = sh.m
     n = sh.n
+    general = sh.general
     lo, i_lo, far, hi, i_hi = WS_START
     nu = 0
     nn = 0
@@ -564,7 +569,7 @@ def _ws_scan(sh, mk, poses, order, p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, 
         xi = order[t]
         for q in range(xv.shape[0]):
             xv[q] = poses[xi, q]
-        code, dist, H = scaled_matrix(mk, m, n, p, sjv, xv, ip, fp, T, st, G, Gs, Tx)
+        code, dist, H = scaled_matrix(mk, m, n, general, p, sjv, xv, ip, fp, T, st, G, Gs, Tx)
         # (m ≥ 4 first: below it the branch and the certificate's code are compiled out, see _certificates)
         if m >= 4 and n >= 4 and code == 0 and cert and certify_pose(H, m, n, lo_b, hi_b, A, W, dg, of):
             continue  # certainly not a new extreme
@@ -635,6 +640,7 @@ def _sweep_chunk(sh, kref, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
     cert = _certificates(ip)
     m = sh.m
     n = sh.n
+    general = sh.general
     xva = np.empty(poses.shape[1])
     xvb = np.empty(poses.shape[1])
     for q in range(xva.shape[0]):
@@ -672,7 +678,8 @@ def _sweep_chunk(sh, kref, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
         for w in range(2):
             if w == 1 and (xb < 0 or xb == xa):
                 break
-            code, dist, H = scaled_matrix(mk, m, n, p, sjv, xva if w == 0 else xvb, ip, fp, T, st, G, Gs, Tx)
+            code, dist, H = scaled_matrix(mk, m, n, general, p, sjv, xva if w == 0 else xvb, ip, fp, T, st, G, Gs,
+                                          Tx)
             evals += 1
             if code == 1:
                 nu += 1
@@ -813,9 +820,11 @@ _POOL_LOCK = threading.Lock()
 
 
 def shape_of(ctx: tuple) -> Shape:
-    """The design matrix's shape of a problem's ctx (its iparams)."""
+    """The design matrix's shape of a problem's ctx (its iparams), and whether its T is general (not diagonal
+    in the base frame: :class:`~isocull._pipeline.Shape`)."""
     ip = ctx[10]
-    return Shape(int(ip[I_M]), int(ip[I_N]))
+    general = ip[I_SCALED] != 0 and not (ip[I_DIAG] != 0 and ip[I_FRAME] == FRAME_BASE)
+    return Shape(int(ip[I_M]), int(ip[I_N]), bool(general))
 
 
 def _key(name: str, shape: Shape, ct) -> tuple:
@@ -865,16 +874,33 @@ def _cached(name: str, sig) -> bool:
 #: The tasks a culling run uses, and with the exhaustive search (Table 5.7) every task.
 CULLING_TASKS = ("alive_chunk", "sweep_chunk", "ws_piece")
 ALL_TASKS = (*CULLING_TASKS, "exhaustive_chunk")
-# seconds each task's first compilation takes here after the shared helpers (2 cores, 2026-12-18; 2 × 2 to
-# 6 × 6 matrices: sweep 4.0–6.7, workspace 2.9–5.6, exhaustive 1.0–1.7, feasibility 2.3 as the first task
-# of a process), for sharing them out; the exhaustive task is the workspace search's loop (_ws_scan) and a
-# few lines, so the two go to one worker
-_COMPILE_S = {"sweep_chunk": 5.0, "ws_piece": 4.0, "exhaustive_chunk": 1.4, "alive_chunk": 2.3}
+
+
+def tasks_needed(constrained: bool, exhaustive: bool = False) -> tuple[str, ...]:
+    """The tasks a run uses: culling's, the feasibility task only for a design space with constraints
+    (without them every design is feasible and none is decoded to find out: 1.5 s less to compile on a
+    new machine), and with ``exhaustive`` the exhaustive search's."""
+    t = CULLING_TASKS if constrained else tuple(n for n in CULLING_TASKS if n != "alive_chunk")
+    return (*t, "exhaustive_chunk") if exhaustive else t
+# seconds each task's first compilation takes here after the shared helpers (2 cores, 2026-12-18, the tasks
+# compiled per shape and scaling kind; measured one after the other in one process), for sharing them out:
+# shapes with the certificates (≥ 4 × 4; 6 × 6 measured) and those with closed forms (2 × 2 measured). The
+# exhaustive task is the workspace search's loop (_ws_scan) and a few lines, so the two go to one worker.
+_COMPILE_S = {"sweep_chunk": 5.4, "ws_piece": 4.1, "exhaustive_chunk": 1.7, "alive_chunk": 1.5}
+_COMPILE_S_SMALL = {"sweep_chunk": 3.2, "ws_piece": 1.9, "exhaustive_chunk": 1.0, "alive_chunk": 1.5}
 _TOGETHER = (("ws_piece", "exhaustive_chunk"),)
 _CHILD_START_S = 0.7  # a child's interpreter start-up (imports), before its shared helpers
-_SHARED_S = {"sv_2x2": 0.5, "sv_3x3": 0.5, "sv_general": 2.5, "_scaled_general": 0.5, "_scratch": 0.4}
-#: What this process does between :func:`begin_compile` and its own compiling (building the problem).
-_PARENT_START_S = 1.5
+_SHARED_S = {"sv_2x2": 0.1, "sv_3x3": 0.5, "sv_general": 1.7, "_scaled_general": 0.7, "_scratch": 0.4}
+#: What this process does between :func:`begin_compile` and its own compiling (building the problem: the
+#: robot kernel and the program interpreter; the Stewart platform's 3.0 s, a planar arm's 1.8 s).
+_PARENT_START_S = 3.0
+_PARENT_START_S_SMALL = 1.8
+
+
+def _big(shape: Shape) -> bool:
+    """Whether the shape's tasks hold the certificates (the compile-time estimates above differ)."""
+    return shape.m >= 4 and shape.n >= 4
+
 
 _F1 = types.float64[::1]
 _F2 = types.float64[:, ::1]
@@ -921,7 +947,7 @@ _SHARED_FUNCS = {"sv_2x2": _svd.sv_2x2, "sv_3x3": _svd.sv_3x3, "sv_general": _sv
 
 
 def _plan(missing: list[str], max_children: int, child_start: float = _CHILD_START_S,
-          parent_start: float = 0.0) -> list[list[str]]:
+          parent_start: float = 0.0, costs: dict[str, float] = _COMPILE_S) -> list[list[str]]:
     """Tasks per worker: [this process's, child 1's, …], longest first to the least-loaded worker.
 
     A child starts ``child_start`` seconds in (its start-up and the shared helpers), this process
@@ -936,10 +962,10 @@ def _plan(missing: list[str], max_children: int, child_start: float = _CHILD_STA
     nchild = max(0, min(len(units) - 1, max_children))
     loads = [parent_start] + [child_start] * nchild
     plan: list[list[str]] = [[] for _ in loads]
-    for u in sorted(units, key=lambda u: -sum(_COMPILE_S[t] for t in u)):
+    for u in sorted(units, key=lambda u: -sum(costs[t] for t in u)):
         w = min(range(len(loads)), key=lambda i: loads[i])
         plan[w].extend(u)
-        loads[w] += sum(_COMPILE_S[t] for t in u)
+        loads[w] += sum(costs[t] for t in u)
     return [plan[0]] + [g for g in plan[1:] if g]
 
 
@@ -965,8 +991,10 @@ class _Compiling:
             cap = 0
         shared = _shared(shape, ct)
         child_start = _CHILD_START_S + sum(_SHARED_S[n] for n, _ in shared)
+        big = _big(shape)
         plan = _plan(missing, max(0, min((os.cpu_count() or 1) - 1, cap)), child_start,
-                     _PARENT_START_S if early else 0.0)
+                     (_PARENT_START_S if big else _PARENT_START_S_SMALL) if early else 0.0,
+                     _COMPILE_S if big else _COMPILE_S_SMALL)
         # this process: tasks without the shared helpers first (while the helper child compiles them)
         self.mine = sorted(plan[0], key=lambda n: n in _NEEDS_SHARED)
         helper = None
@@ -1036,13 +1064,16 @@ def _abandon_started() -> None:
         _STARTED.abandon()
 
 
-def begin_compile(names: tuple[str, ...], shape: tuple[int, int]) -> None:
+def begin_compile(names: tuple[str, ...], shape: tuple[int, int] | tuple[int, int, bool]) -> None:
     """Start compiling the tasks ``names`` for an m × n design matrix that the disk cache lacks, in child
     processes, before the problem is built (the CLI calls this once it has read the study and its robot's
-    matrix shape): :func:`precompile` then does this process's share and waits."""
+    matrix shape; a third entry True: a general task matrix, :class:`~isocull._pipeline.Shape`):
+    :func:`precompile` then does this process's share and waits (and compiles for itself if the problem's
+    shape turns out to be another)."""
     global _STARTED
     if _STARTED is None:
-        _STARTED = _Compiling(names, Shape(int(shape[0]), int(shape[1])), CTX_TYPE, early=True)
+        general = bool(shape[2]) if len(shape) > 2 else False
+        _STARTED = _Compiling(names, Shape(int(shape[0]), int(shape[1]), general), CTX_TYPE, early=True)
 
 
 def precompile(names: tuple[str, ...], ctx: tuple) -> None:
