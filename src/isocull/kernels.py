@@ -23,11 +23,12 @@ task functions are compiled once per machine and design-matrix shape (Numba's on
 stamped with the engine's sources: :mod:`isocull._cache`) with a pipeline that removes the
 reference counting of inlined helpers and makes the shape a compile-time constant
 (:mod:`isocull._pipeline`: a task's first argument is a :class:`~isocull._pipeline.Shape`), so a
-task holds only its shape's code — the 2 × 2 closed form, or the 6 × 6 certificates, not both —
-and every loop over the matrix has constant bounds; tasks not yet on disk are compiled side by
-side in child processes (:func:`precompile`). The robot's
-matrix kernel reaches them as a first-class function (a pointer of type
-:data:`KERNEL_SIGNATURE`), not as code compiled into them, so one compiled engine serves every
+task holds only its shape's code — the 2 × 2 closed form, or the 6 × 6 certificates, not both;
+a diagonal normalization, or a full task matrix T(x), not both (``Shape.general``) — and every loop
+over the matrix has constant bounds; tasks not yet on disk are compiled side by side in child
+processes (:func:`precompile`). The robot's matrix kernel reaches them as a first-class function
+(a pointer of type :data:`KERNEL_SIGNATURE`, rebuilt in the task from its addresses:
+:func:`kernel_at`), not as code compiled into them, so one compiled engine serves every
 robot of a shape — a new robot of a shape already compiled costs only the compilation of its own
 kernel — and editing a kernel can
 never leave stale machine code inside the engine (Numba recompiles the kernel from its own
@@ -36,7 +37,7 @@ file; the engine calls whatever the pointer holds).
 Why not Numba's parallel loops (``prange``), the first design: its parfor passes deep-copy
 and copy-propagate the loop body's IR at a cost superlinear in its size, and LLVM re-optimizes
 every linked helper once per loop and again for the generated gufunc — 150–170 s for the
-first run on a machine, against 8–10 s now for the first study of a matrix shape (17–27 s
+first run on a machine, against 7–12 s now for the first study of a matrix shape, 2 × 2 to 6 × 6 (17–27 s
 before the shape was a constant), at the same speed per pair or better (benchmarks.md).
 
 Rules, applied identically by all three (so culling equals exhaustive search):
