@@ -39,7 +39,12 @@ from numpy.typing import ArrayLike, NDArray
 from isocull.errors import StudyError
 from isocull.expressions import evaluate
 
-__all__ = ["MatrixSpec", "Robot", "RobotBase"]
+__all__ = ["MatrixSpec", "Robot", "RobotBase", "cos_sin"]
+
+
+def cos_sin(*angles: str) -> dict[str, str]:
+    """``parameter_extra`` for the cosine and sine of each named angle parameter: ``cos_a``, ``sin_a``, in order."""
+    return {f"{f}_{a}": f"{f}({a})" for a in angles for f in ("cos", "sin")}
 
 
 @dataclass(frozen=True)

@@ -54,7 +54,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from isocull.orientation import rotation, rotation_columns_xy
-from isocull.robots.base import MatrixSpec, RobotBase
+from isocull.robots.base import MatrixSpec, RobotBase, cos_sin
 
 __all__ = ["Stewart", "stewart_geometry", "stewart_jacobian", "stewart_legs"]
 
@@ -196,8 +196,7 @@ class Stewart(RobotBase):
     q_max: float = math.inf
 
     name: ClassVar[str] = "stewart"
-    parameter_extra: ClassVar[dict[str, str]] = {"cos_eta1": "cos(eta1)", "sin_eta1": "sin(eta1)",
-                                                 "cos_eta2": "cos(eta2)", "sin_eta2": "sin(eta2)"}
+    parameter_extra: ClassVar[dict[str, str]] = cos_sin("eta1", "eta2")
     pose: ClassVar[tuple[str, ...]] = ("x", "y", "z", "tip", "sweep", "roll")
     pose_extra: ClassVar[tuple[str, ...]] = ("c00", "c01", "c10", "c11", "c20", "c21")
 
