@@ -75,23 +75,38 @@ def test_every_problem_has_the_static_ctx_type():
 
 
 def test_compile_plan_shares_the_tasks_out():
-    """Longest first to the least-loaded worker, counting when each starts (a child after its start-up
+    """The assignment with the least makespan, counting when each worker starts (a child after its start-up
     and shared helpers, this process after building the problem); the workspace and exhaustive tasks
     (one compiled loop) together; nothing for children when one task is missing or no child may run."""
+    import itertools
+
     import isocull.kernels as K
 
     C = K._COMPILE_S
     assert C["sweep_chunk"] > C["ws_piece"] > C["alive_chunk"] and C["ws_piece"] + C["exhaustive_chunk"] > C["sweep_chunk"]
-    # a child that starts late (the general SVD paths first) gets the workspace task only
+
+    def makespan(plan, child_start, parent_start=0.0):
+        return max(s + sum(C[t] for t in g) for s, g in zip([parent_start] + [child_start] * (len(plan) - 1), plan))
+
+    # a child that starts late gets the workspace task only
     assert K._plan(list(K.CULLING_TASKS), 1, 3.0) == [["sweep_chunk", "alive_chunk"], ["ws_piece"]]
-    # one that starts early (2 × 2: a closed form) gets the feasibility task as well
-    assert K._plan(list(K.CULLING_TASKS), 1, 0.7) == [["sweep_chunk"], ["ws_piece", "alive_chunk"]]
-    # this process starting later than the child: the longest task goes to the child
-    assert K._plan(list(K.CULLING_TASKS), 1, 0.7, 1.5) == [["ws_piece", "alive_chunk"], ["sweep_chunk"]]
-    assert K._plan(list(K.ALL_TASKS), 1, 0.7) == [["ws_piece", "exhaustive_chunk", "alive_chunk"], ["sweep_chunk"]]
+    # one that starts early gets the longest task (5.4 + 0.7 s against 4.1 + 1.5 s here): greedy longest-first
+    # would give this process the sweep and the child the other two (6.3 s)
+    assert K._plan(list(K.CULLING_TASKS), 1, 0.7) == [["ws_piece", "alive_chunk"], ["sweep_chunk"]]
+    assert makespan(K._plan(list(K.CULLING_TASKS), 1, 0.7), 0.7) == 0.7 + C["sweep_chunk"]
+    # this process starting later than the child
+    assert K._plan(list(K.CULLING_TASKS), 1, 0.7, 1.5) == [["sweep_chunk"], ["ws_piece", "alive_chunk"]]
     assert K._plan(list(K.ALL_TASKS), 3, 0.7) == [["ws_piece", "exhaustive_chunk"], ["sweep_chunk"], ["alive_chunk"]]
     assert K._plan(list(K.CULLING_TASKS), 0) == [["sweep_chunk", "ws_piece", "alive_chunk"]]
     assert K._plan(["ws_piece"], 4) == [["ws_piece"]] and K._plan([], 4) == [[]]
+    # a 6 × 6 run: the general SVD path and the decoder are units too, and go where they fit
+    units = ["sweep_chunk", "ws_piece", "svd_general", "decode"]
+    plan = K._plan(units, 1, 1.1, 2.6)
+    assert plan == [["sweep_chunk"], ["ws_piece", "svd_general", "decode"]]
+    # no assignment of the units to the two workers finishes sooner
+    best = min(makespan([[u for u, w in zip(units, a) if w == k] for k in (0, 1)], 1.1, 2.6)
+               for a in itertools.product((0, 1), repeat=len(units)))
+    assert makespan(plan, 1.1, 2.6) == best
 
 
 def test_waiting_for_the_helper_child_ends_when_it_reports_or_fails():

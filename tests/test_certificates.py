@@ -103,7 +103,7 @@ def _cull_and_exact(H, m, n, u, l, s_hat):
     W = np.zeros((MAX_DIM, MAX_DIM))
     D = np.zeros(MAX_DIM)
     cut, _l2 = certify_cull(H, m, n, u, l, s_hat, A, W, D)
-    smin, smax = extreme_sv(H, m, n, A, np.zeros(MAX_DIM), np.zeros(MAX_DIM))
+    smin, smax = extreme_sv(H, m, n, A, np.zeros(MAX_DIM), np.zeros(MAX_DIM), W)
     ue = up32(smin)
     le = down32(smax)
     return cut, ratio_bound(ue if ue < u else u, le if le > l else l)

@@ -113,3 +113,26 @@ def test_problem_mix_covers_pathologies() -> None:
     assert sum(1 for s in studies if s["design"].get("constraints")) > 50
     assert sum(1 for s in studies if "Q" in s["design"]["axes"]) > 30
     assert sum(1 for s in studies if s["search"]["warm_start"] > 1) > 100
+
+
+@pytest.mark.parametrize("matrix", ["m3", "m6", "m76"])
+@pytest.mark.parametrize("scale", [1e70, 1e-70])
+def test_extreme_magnitudes_take_the_rescaled_path(matrix: str, scale: float) -> None:
+    """A uniform task scale of 1e±70 puts every entry of Ĵ beyond the Gram matrix's safe range (|ĵ| < 1e-60
+    or > 1e60), so the engine's tasks take the general path on Ĵ / max|ĵ_ij| (with the task's scratch, not
+    an allocation): culling still equals exhaustive exactly, the GII and its design are those of the unscaled
+    study, and σ_min, σ_max scale by 1/scale."""
+    task_dim = {"m3": 3, "m6": 6, "m76": 6}[matrix]  # parallel: one factor per column (task coordinate)
+    base = {"robot": "synthetic", "matrix": matrix, "robot_parameters": {"c": 0.7, "mode": 0.0, "k": 1.0},
+            "design": {"axes": {"a": {"min": 0.2, "max": 1.6, "step": 0.2}, "b": {"values": [0.3, 0.9, 1.4]}}},
+            "workspace": {"axes": {"u": {"values": [-1.0, 0.0, 0.5, 1.5]}, "v": {"values": [-0.5, 0.4, 1.0]}}}}
+    plain = Problem.from_study(parse_study(base))
+    big = Problem.from_study(parse_study({**base, "scaling": {"convention": "parallel", "task": [scale] * task_dim}}))
+    ref = cull(plain)
+    c = cull(big)
+    e = exhaustive(big)
+    assert c.design_index == e.design_index == ref.design_index
+    assert c.value == e.value and c.sigma_min == e.sigma_min and c.sigma_max == e.sigma_max
+    assert c.value == pytest.approx(ref.value, rel=1e-12)
+    assert c.sigma_min * scale == pytest.approx(ref.sigma_min, rel=1e-9)
+    assert c.sigma_max * scale == pytest.approx(ref.sigma_max, rel=1e-12)

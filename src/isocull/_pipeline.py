@@ -189,7 +189,11 @@ class _BlockCopier:
     and every block drags the whole variable scope of the helper into its copy: blocks × variables,
     quadratic in the helper's size. Here consecutive blocks of one scope share one copy of it (as the
     blocks of the original IR share the original); the copy is remade when the scope changes (another
-    IR, or a variable added). Everything else is :mod:`copy` itself.
+    IR, or a variable added). And a block of the copy just made is not copied again: Numba's ``inline_ir``
+    copies the helper's IR, then copies that copy as an "unmutated original" to return, which the inlining
+    pass discards (``InlineInlinables._do_work``; the copier is active only while that pass runs). That
+    second copy was half of the pass's copying: ≈ 0.3 s of a 6 × 6 design-sweep task's compile
+    (2026-12-18, docs/benchmarks.md). Everything else is :mod:`copy` itself.
     """
 
     def __init__(self):
@@ -198,6 +202,8 @@ class _BlockCopier:
     def deepcopy(self, x, memo=None):
         if memo is None and isinstance(x, ir.Block) and isinstance(x.scope, ir.Scope):
             sc = x.scope
+            if self._last is not None and sc is self._last[2]:
+                return x  # the copy of a copy just made: the discarded "original" of inline_ir
             state = len(sc.localvars._con)  # a redefinition defines a new variable, so this changes too
             last = self._last
             if last is None or last[0] is not sc or last[1] != state:

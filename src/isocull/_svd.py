@@ -31,6 +31,7 @@ from numba import njit, prange
 
 MAX_DIM = 8
 
+
 _OPTS = dict(cache=True, nogil=True, error_model="numpy")
 
 
@@ -203,6 +204,19 @@ def sv_general(G, m, n, A, diag, off) -> tuple[float, float]:
 
     A is scratch of shape (≥k, ≥k) and diag/off scratch of length ≥k, k = min(m, n).
     """
+    return sv_gram(G, m, n, A, diag, off)
+
+
+@njit(**_OPTS, inline="always")
+def _sv_general_call(sh, G, m, n, A, diag, off) -> tuple[float, float]:
+    """:func:`sv_general` in the calling convention :func:`extreme_sv_of` uses (``sh`` unused: the engine's
+    tasks call instead a copy compiled for their shape, :func:`isocull.kernels._sv_task`)."""
+    return sv_general(G, m, n, A, diag, off)
+
+
+@njit(**_OPTS, inline="always")
+def sv_gram(G, m, n, A, diag, off) -> tuple[float, float]:
+    """:func:`sv_general`'s body, inlined where m and n are constants (a copy per shape, its loops unrolled)."""
     if m >= n:
         k = n
         for i in range(k):
@@ -233,7 +247,10 @@ def sv_general(G, m, n, A, diag, off) -> tuple[float, float]:
     for i in range(k):
         for j in range(k):
             A[i, j] *= inv
-    _tridiagonalize(A, k, diag, off)
+    # the compiled callees take k as a typed value: one compiled copy of each serves every shape (LLVM
+    # inlines them into a shape's copy of this body with k constant)
+    ki = np.int64(k)
+    _tridiagonalize(A, ki, diag, off)
     lo = 1.0
     hi = 0.0
     for i in range(k):
@@ -249,14 +266,14 @@ def sv_general(G, m, n, A, diag, off) -> tuple[float, float]:
     # eigenvalues, the first step loses the cluster's spread to cancellation and overshoots
     # λ_min (relative 1e-8 for one singular value split from five by 1e-10…1e-5)
     lo = max(lo, 0.0) * (1.0 - 1e-12)
-    lmin, lmax, conv = _laguerre_both(diag, off, k, lo, hi)
+    lmin, lmax, conv = _laguerre_both(diag, off, ki, lo, hi)
     if not conv:
         # safeguard (not expected): bisection on the Sturm count
         a = 0.0
         b = hi
         for _ in range(100):
             c = 0.5 * (a + b)
-            if _sturm_below(diag, off, k, c) >= k:
+            if _sturm_below(diag, off, ki, c) >= k:
                 b = c
             else:
                 a = c
@@ -266,7 +283,7 @@ def sv_general(G, m, n, A, diag, off) -> tuple[float, float]:
         b = lmax
         for _ in range(100):
             c = 0.5 * (a + b)
-            if _sturm_below(diag, off, k, c) >= 1:
+            if _sturm_below(diag, off, ki, c) >= 1:
                 b = c
             else:
                 a = c
@@ -343,20 +360,47 @@ def _scaled_general(G, m, n, A, diag, off) -> tuple[float, float]:
 
 
 @njit(**_OPTS)
-def extreme_sv(G, m, n, A, diag, off) -> tuple[float, float]:
+def extreme_sv(G, m, n, A, diag, off, S) -> tuple[float, float]:
     """σ_min, σ_max of the leading m×n block of G (finite entries assumed): :func:`extreme_sv_of`, compiled once."""
-    return extreme_sv_of(G, m, n, A, diag, off)
+    return extreme_sv_of(G, m, n, A, diag, off, _sv_general_call, None, S)
 
 
 @njit(**_OPTS, inline="always")
-def extreme_sv_of(G, m, n, A, diag, off) -> tuple[float, float]:
+def _max_abs(G, m, n):
+    mx = 0.0
+    for i in range(m):
+        for j in range(n):
+            a = abs(G[i, j])
+            if a > mx:
+                mx = a
+    return mx
+
+
+@njit(**_OPTS, inline="always")
+def _scaled_with(G, m, n, mx, A, diag, off, general, sh, S) -> tuple[float, float]:
+    """:func:`_scaled_general` (mx = max|g_ij|) with the caller's scratch S for G / mx: the same operations, no allocation."""
+    if mx == 0.0:
+        return 0.0, 0.0
+    for i in range(m):
+        for j in range(n):
+            S[i, j] = G[i, j] / mx
+    s0, s1 = general(sh, S, np.int64(m), np.int64(n), A, diag, off)
+    return s0 * mx, s1 * mx
+
+
+@njit(**_OPTS, inline="always")
+def extreme_sv_of(G, m, n, A, diag, off, general, sh, S) -> tuple[float, float]:
     """σ_min, σ_max of the leading m×n block of G (finite entries assumed).
 
     2×2 and 3×3 use closed forms (2×2 of G / max|g_ij| at extreme magnitudes); anything
     the 3×3 one cannot do to full accuracy (repeated singular values, extreme magnitudes)
     falls back to the general path. Inlined
     (the engine's tasks, whose m and n are constants, keep only their shape's branch);
-    :func:`extreme_sv` is the same, compiled once for any shape.
+    :func:`extreme_sv` is the same, compiled once for any shape. ``general(sh, G, m, n, A, diag, off)`` is
+    the general path: :func:`sv_general` (:func:`_sv_general_call`, sh None) or, in the engine's tasks, a
+    function value for its copy compiled for their shape (:func:`isocull.kernels.svd_at`); S is scratch
+    (≥ m × n, not G) for the copy G / max|g_ij| at extreme magnitudes (:func:`_scaled_general`'s
+    operations, so that nothing but ``general`` is called).
     """
     # the compiled paths take the shape as typed values, not as the caller's constants (which Numba would
     # type as literals and compile those paths again for each shape): one compiled copy serves all
@@ -376,7 +420,7 @@ def extreme_sv_of(G, m, n, A, diag, off) -> tuple[float, float]:
         s0, s1, ok = sv_3x3(G[0, 0], G[0, 1], G[0, 2], G[1, 0], G[1, 1], G[1, 2], G[2, 0], G[2, 1], G[2, 2])
         if ok:
             return s0, s1
-        return _scaled_general(G, mi, ni, A, diag, off)
+        return _scaled_with(G, m, n, _max_abs(G, m, n), A, diag, off, general, sh, S)
     if m == 1 or n == 1:
         s = 0.0
         for i in range(m):
@@ -384,15 +428,10 @@ def extreme_sv_of(G, m, n, A, diag, off) -> tuple[float, float]:
                 s += G[i, j] * G[i, j]
         s = math.sqrt(s)
         return s, s
-    mx = 0.0
-    for i in range(m):
-        for j in range(n):
-            a = abs(G[i, j])
-            if a > mx:
-                mx = a
+    mx = _max_abs(G, m, n)
     if mx > 1e-60 and mx < 1e60:
-        return sv_general(G, mi, ni, A, diag, off)
-    return _scaled_general(G, mi, ni, A, diag, off)
+        return general(sh, G, mi, ni, A, diag, off)
+    return _scaled_with(G, m, n, mx, A, diag, off, general, sh, S)
 
 
 # -- certificates: one side of a threshold without the singular values -------------------------
@@ -581,6 +620,7 @@ def batch_extreme_sv_scalar(Gs, out_min, out_max):
     per = (B + nchunk - 1) // nchunk
     for c in prange(nchunk):
         A = np.empty((MAX_DIM, MAX_DIM))
+        S = np.empty((MAX_DIM, MAX_DIM))
         diag = np.empty(MAX_DIM)
         off = np.empty(MAX_DIM)
         lo = c * per
@@ -626,7 +666,7 @@ def batch_extreme_sv_scalar(Gs, out_min, out_max):
                     for j in range(n):
                         t += G[i, j]
                 if np.isfinite(t):
-                    s0, s1 = extreme_sv(G, m, n, A, diag, off)
+                    s0, s1 = extreme_sv(G, m, n, A, diag, off, S)
                 else:
                     s0, s1 = _nonfinite(G, m, n, A, diag, off)
                 out_min[b] = s0

@@ -304,6 +304,7 @@ def batch_extreme_sv6(Gs, out_min, out_max):
     for c in prange(nchunk):
         ws = np.empty(_ROWS * LANES)
         A = np.empty((MAX_DIM, MAX_DIM))
+        S = np.empty((MAX_DIM, MAX_DIM))
         diag = np.empty(MAX_DIM)
         off = np.empty(MAX_DIM)
         for grp in range(c * per, min(ngroups, (c + 1) * per)):
@@ -344,7 +345,7 @@ def batch_extreme_sv6(Gs, out_min, out_max):
                             if not np.isfinite(G[i, j]):
                                 finite = False
                     if finite:
-                        s0, s1 = extreme_sv(G, K, K, A, diag, off)
+                        s0, s1 = extreme_sv(G, K, K, A, diag, off, S)
                     else:
                         s0, s1 = 0.0, math.inf
                     out_min[b0 + l] = s0

@@ -397,5 +397,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 2
 
 
-def entry() -> None:  # console script
-    sys.exit(main())
+def entry() -> None:  # console script (and ``python -m isocull``)
+    """Run :func:`main` and exit with its code, without the interpreter's teardown.
+
+    Tearing down a process that has compiled or loaded the engine frees its machine code and LLVM's state
+    piece by piece: 0.3 s of a 1.3 s warm ``isocull run``, 0.4 s after a first compile (2026-12-18,
+    docs/benchmarks.md). Everything a command writes is written and closed before :func:`main` returns;
+    the exit handlers still run (children still compiling are stopped, logging is flushed), the standard
+    streams are flushed, and the operating system frees the rest at once.
+    """
+    import atexit
+    import os
+
+    code = main()
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe (``isocull … | head``) or stream: nothing more to say
+            pass
+    os._exit(code)

@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import atexit
 import functools
+import itertools
 import math
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -66,10 +67,11 @@ import numba
 from llvmlite import ir
 from numba import njit, typeof, types
 from numba.core import cgutils
+from numba.core.caching import FunctionCache
 from numba.extending import intrinsic
 
 from isocull import _cache, _svd
-from isocull._pipeline import EnginePipeline, Shape
+from isocull._pipeline import EnginePipeline, Shape, ShapeType
 from isocull._svd import (CERT_MARGIN, MAX_DIM, extreme_sv_of, gram_diag_into, gram_into, gram_offdiag_into, rayleigh_lower,
                           shifted_pd, shifted_pd_both)
 from isocull.expressions import STACK, run_program
@@ -497,10 +499,28 @@ def prefetch_row(typingctx, arr, i):
     return types.void(arr, i), codegen
 
 
-#: A robot kernel as the tasks receive it: the (C wrapper, Python object, compiled function) addresses of
-#: its :data:`KERNEL_SIGNATURE` overload (:func:`kernel_ref`), from which :func:`kernel_at` rebuilds the
-#: first-class function value.
-KERNEL_REF = types.UniTuple(types.intp, 3)
+#: The compiled functions a task calls through pointers, as it receives them: the (C wrapper, Python
+#: object, compiled function) addresses of the robot kernel's :data:`KERNEL_SIGNATURE` overload and of
+#: the general SVD path compiled for the task's shape (:func:`_sv_task` for :func:`sv_signature`; zeros for
+#: shapes that never take it), from which :func:`kernel_at` and :func:`svd_at` rebuild the
+#: first-class function values (:func:`kernel_ref`).
+KERNEL_REF = types.UniTuple(types.intp, 6)
+
+
+def sv_signature(shape_type):
+    """The signature of :func:`_sv_task` for a task's ShapeType, which the tasks call it through."""
+    return types.UniTuple(types.float64, 2)(shape_type, _F2, types.int64, types.int64, _F2, _F1, _F1)
+
+
+def _function_value(context, builder, fnty, ref, first):
+    """The first-class function value of type fnty from the addresses ref[first:first + 3]."""
+    vp = context.get_value_type(types.voidptr)
+    f = cgutils.create_struct_proxy(fnty)(context, builder)
+    c_addr, py_addr, jit_addr = (builder.extract_value(ref, first + i) for i in range(3))
+    f.c_addr = builder.inttoptr(c_addr, vp)
+    f.py_addr = builder.inttoptr(py_addr, vp)
+    f.jit_addr = builder.inttoptr(jit_addr, vp)
+    return f._getvalue()
 
 
 @intrinsic
@@ -517,28 +537,68 @@ def kernel_at(typingctx, ref):
         return None
 
     def codegen(context, builder, signature, args):
-        vp = context.get_value_type(types.voidptr)
-        f = cgutils.create_struct_proxy(_KERNEL)(context, builder)
-        c_addr, py_addr, jit_addr = cgutils.unpack_tuple(builder, args[0], 3)
-        f.c_addr = builder.inttoptr(c_addr, vp)
-        f.py_addr = builder.inttoptr(py_addr, vp)
-        f.jit_addr = builder.inttoptr(jit_addr, vp)
-        return f._getvalue()
+        return _function_value(context, builder, _KERNEL, args[0], 0)
 
     return _KERNEL(ref), codegen
 
 
-def kernel_ref(matrix_kernel) -> tuple[int, int, int]:
-    """The addresses :func:`kernel_at` takes, for a compiled robot kernel (valid while it lives, in this process).
+@intrinsic
+def svd_at(typingctx, ref, sh):
+    """The general SVD path compiled for the task's shape (:func:`_sv_task`), as a function value, from its
+    addresses (:func:`kernel_ref`).
 
-    They are those Numba's own conversion of the kernel to :data:`_KERNEL` looks up
-    (``numba.experimental.function_type``): the C wrapper's, the dispatcher object's, and the compiled
-    function's (which calls use).
+    The tasks reach it through a pointer, as they reach the robot kernel: a task then compiles without it
+    (no waiting for another process to compile it first, and no re-optimizing its code inside every task's
+    module), and it is called only for the designs and poses the certificates leave, where one indirect
+    call is noise (≈ 2 ns of ≈ 500).
     """
+    if ref != KERNEL_REF or not isinstance(sh, ShapeType):
+        return None
+    fnty = types.FunctionType(sv_signature(sh))
+
+    def codegen(context, builder, signature, args):
+        return _function_value(context, builder, fnty, args[0], 3)
+
+    return fnty(ref, sh), codegen
+
+
+def _addresses(fn, sig) -> tuple[int, int, int]:
+    """(C wrapper, dispatcher object, compiled function) addresses of fn's overload for sig (compiled or loaded
+    if needed): those Numba's own conversion of fn to a first-class function looks up
+    (``numba.experimental.function_type``); valid while fn lives, in this process."""
     from numba.experimental.function_type import _get_jit_address, _get_wrapper_address
 
-    sig = KERNEL_SIGNATURE
-    return _get_wrapper_address(matrix_kernel, sig), id(matrix_kernel), _get_jit_address(matrix_kernel, sig)
+    # by its argument types first: given the whole signature, Numba would compile (and cache) it anew under
+    # that key, though an overload for these arguments is in the cache already
+    fn.compile(sig.args)
+    return _get_wrapper_address(fn, sig), id(fn), _get_jit_address(fn, sig)
+
+
+def takes_general_svd(shape: Shape) -> bool:
+    """Whether a task of this shape can call the general SVD path (:func:`isocull._svd.extreme_sv_of`:
+    not 2 × 2, which has its closed form everywhere, nor a single row or column)."""
+    return not ((shape.m == 2 and shape.n == 2) or shape.m == 1 or shape.n == 1)
+
+
+@functools.lru_cache(maxsize=None)
+def _svd_ref(shape: Shape) -> tuple[int, ...]:
+    return _addresses(_sv_task, sv_signature(typeof(shape))) if takes_general_svd(shape) else (0, 0, 0)
+
+
+def kernel_ref(matrix_kernel, shape: Shape) -> tuple[int, ...]:
+    """What the tasks of this shape take as ``kref`` (:data:`KERNEL_REF`) for a compiled robot kernel: its
+    addresses, then those of the general SVD path compiled for the shape (:func:`_sv_task`; looked up once
+    per process; zeros where the shape never takes it)."""
+    return (*_addresses(matrix_kernel, KERNEL_SIGNATURE), *_svd_ref(shape))
+
+
+@njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
+def _sv_task(sh, G, m, n, A, diag, off):
+    """:func:`isocull._svd.sv_general` of the leading sh.m × sh.n block of G, compiled per shape (m and n
+    are the shape's constants, its loops unrolled; the arguments m, n are the calling convention of
+    :func:`isocull._svd.extreme_sv_of`). The tasks call it through a pointer (:func:`svd_at`); the same
+    operations as the generic copy, so the same values."""
+    return _svd.sv_gram(G, sh.m, sh.n, A, diag, off)
 
 
 #: How many poses ahead the workspace search prefetches (a pair takes 0.2–1 µs, a miss ≈ 0.1 µs).
@@ -546,7 +606,7 @@ _PREFETCH = 4
 
 
 @njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
-def _ws_scan(sh, mk, poses, order, p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, W, xv, a, b, lo_b, hi_b, cert):
+def _ws_scan(sh, mk, svd, poses, order, p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, W, xv, a, b, lo_b, hi_b, cert):
     """Positions [a, b) of one design (p, sjv): its extremes and counts; the loop of both searches.
 
     Position t is pose ``order[t]``, the workspace's search order (the exhaustive search's min/max do
@@ -577,7 +637,7 @@ def _ws_scan(sh, mk, poses, order, p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, 
         smin = 0.0
         smax = 0.0
         if code == 0:
-            smin, smax = extreme_sv_of(H, m, n, A, dg, of)
+            smin, smax = extreme_sv_of(H, m, n, A, dg, of, svd, sh, W)
         v0, v1, code = index_values(ip, code, dist, smin, smax)
         # x̲: least v0; among singular poses (GII) the farthest unreachable one, which culls
         # every design that cannot reach it either (any argmin is valid in 5.4); then the
@@ -609,7 +669,7 @@ def _ws_piece(sh, kref, ctx, p0, sjv0, a, b, lo_b, hi_b, cert):
     sjv = sjv0.copy()
     G, Gs, Tx, A, dg, of, W = _scratch(ctx)
     xv = np.empty(poses.shape[1])
-    return _ws_scan(sh, mk, poses, ctx[14], p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, W, xv, a, b, lo_b, hi_b, cert)
+    return _ws_scan(sh, mk, svd_at(kref, sh), poses, ctx[14], p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of, W, xv, a, b, lo_b, hi_b, cert)
 
 
 def _merge_extremes(e, r):
@@ -630,6 +690,7 @@ def _sweep_chunk(sh, kref, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
     Returns (present, culled, evals, n_unreach, n_nonfinite, best_bound, best_index).
     """
     mk = kernel_at(kref)
+    sv_gen = svd_at(kref, sh)
     poses = ctx[5]
     template = ctx[4]
     kind = ctx[10][I_INDEX]
@@ -694,7 +755,7 @@ def _sweep_chunk(sh, kref, d0, d1, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
             smin = 0.0
             smax = 0.0
             if code == 0:
-                smin, smax = extreme_sv_of(H, m, n, A, dg, of)
+                smin, smax = extreme_sv_of(H, m, n, A, dg, of, sv_gen, sh, W)
             a, b, code = index_values(ip, code, dist, smin, smax)
             ua = up32(a)
             if ua < u:
@@ -759,6 +820,7 @@ def _exhaustive_chunk(sh, kref, d0, d1, start, ctx, values):
     search's own loop: one code path evaluates every pair of both searches.
     """
     mk = kernel_at(kref)
+    svd = svd_at(kref, sh)
     poses = ctx[5]
     template = ctx[4]
     kind = ctx[10][I_INDEX]
@@ -781,7 +843,7 @@ def _exhaustive_chunk(sh, kref, d0, d1, start, ctx, values):
             values[d - start] = np.nan
             continue
         ok += 1
-        lo, _il, _far, hi, _ih, u, f = _ws_scan(sh, mk, poses, ctx[14], p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of,
+        lo, _il, _far, hi, _ih, u, f = _ws_scan(sh, mk, svd, poses, ctx[14], p, sjv, ip, fp, T, st, G, Gs, Tx, A, dg, of,
                                                 W, xv, first, M, -math.inf, math.inf, no)
         nu += u
         nn += f
@@ -802,8 +864,10 @@ def _exhaustive_chunk(sh, kref, d0, d1, start, ctx, values):
 # helper once per loop and once more for the gufunc): 2.5 minutes for the first run on a
 # machine. Tasks are a few milliseconds each, so the dispatch (≈ 10 µs) does not show.
 
+# (and two helpers compiled like tasks, so that the plan can give them to any worker: "svd_general", the
+# general SVD path the tasks call through a pointer, and "decode", which a workspace search calls first)
 _FUNCS = {"ws_piece": _ws_piece, "sweep_chunk": _sweep_chunk, "alive_chunk": _alive_chunk,
-          "exhaustive_chunk": _exhaustive_chunk}
+          "exhaustive_chunk": _exhaustive_chunk, "svd_general": _sv_task, "decode": decode}
 _COMPILED: dict[tuple[str, object], object] = {}
 # each task's signature for a ShapeType and a ctx type (the feasibility task does not read the matrix)
 _ARGS = {
@@ -814,8 +878,11 @@ _ARGS = {
                                     types.int64, types.int64),
     "alive_chunk": lambda st, ctx: (types.int64, types.int64, ctx, types.uint8[::1], types.int64),
     "exhaustive_chunk": lambda st, ctx: (st, KERNEL_REF, types.int64, types.int64, types.int64, ctx, types.float64[::1]),
+    "svd_general": lambda st, ctx: sv_signature(st).args,
+    "decode": lambda st, ctx: (types.int64, ctx, types.float64[::1], types.float64[::1], types.float64[::1]),
 }
-_SHAPE_FREE = frozenset({"alive_chunk"})
+_SHAPE_FREE = frozenset({"alive_chunk", "decode"})
+_HELPERS = frozenset({"svd_general", "decode"})
 _POOL: ThreadPoolExecutor | None = None
 _POOL_LOCK = threading.Lock()
 
@@ -858,7 +925,8 @@ def _cached(name: str, sig) -> bool:
     if sig in fn.overloads:
         return True
     cache = getattr(fn, "_cache", None)
-    if not isinstance(cache, _cache._Cache):  # compiling in memory: nothing to share with other processes
+    # (the tasks' caches are stamped with the engine's sources, _cache._Cache; _svd's are Numba's own)
+    if not isinstance(cache, FunctionCache):  # compiling in memory: nothing to share with other processes
         return True
     try:
         cres = cache.load_overload(sig, fn.targetctx)
@@ -887,14 +955,16 @@ def tasks_needed(constrained: bool, exhaustive: bool = False) -> tuple[str, ...]
 # compiled per shape and scaling kind; measured one after the other in one process), for sharing them out:
 # shapes with the certificates (≥ 4 × 4; 6 × 6 measured) and those with closed forms (2 × 2 measured). The
 # exhaustive task is the workspace search's loop (_ws_scan) and a few lines, so the two go to one worker.
-_COMPILE_S = {"sweep_chunk": 5.4, "ws_piece": 4.1, "exhaustive_chunk": 1.7, "alive_chunk": 1.5}
-_COMPILE_S_SMALL = {"sweep_chunk": 3.2, "ws_piece": 1.9, "exhaustive_chunk": 1.0, "alive_chunk": 1.5}
+_COMPILE_S = {"sweep_chunk": 5.4, "ws_piece": 4.1, "exhaustive_chunk": 1.7, "alive_chunk": 1.5, "svd_general": 1.7,
+              "decode": 0.5}
+_COMPILE_S_SMALL = {"sweep_chunk": 3.2, "ws_piece": 1.9, "exhaustive_chunk": 1.0, "alive_chunk": 1.5,
+                    "svd_general": 1.7, "decode": 0.5}
 _TOGETHER = (("ws_piece", "exhaustive_chunk"),)
-_CHILD_START_S = 0.7  # a child's interpreter start-up (imports), before its shared helpers
-_SHARED_S = {"sv_2x2": 0.1, "sv_3x3": 0.5, "sv_general": 1.7, "_scaled_general": 0.7, "_scratch": 0.4}
+_CHILD_START_S = 1.0  # a child's interpreter start-up (imports), before its shared helpers
+_SHARED_S = {"sv_2x2": 0.1, "sv_3x3": 0.5, "_scratch": 0.4}
 #: What this process does between :func:`begin_compile` and its own compiling (building the problem: the
 #: robot kernel and the program interpreter; the Stewart platform's 3.0 s, a planar arm's 1.8 s).
-_PARENT_START_S = 3.0
+_PARENT_START_S = 1.8
 _PARENT_START_S_SMALL = 1.8
 
 
@@ -911,24 +981,16 @@ _I1 = types.int64[::1]
 #: before the problem is built.
 CTX_TYPE = types.Tuple((_I1, _I1, _I1, _F1, _F1, _F2, _I1, _F1, _F2, _F1, _I1, _F1, _I1, _F1, _I1, _F2, _I1))
 _F8 = types.float64
-_SVD_ARGS = (_F2, types.int64, types.int64, _F2, _F1, _F1)
 
 
 def _shared(shape: Shape, ct) -> list[tuple[str, tuple]]:
-    """The compiled helpers that the shape's tasks link (all but alive_chunk): the SVD paths its
+    """The compiled helpers that the shape's tasks link (all but alive_chunk): the closed form its
     :func:`isocull._svd.extreme_sv_of` keeps, and the scratch arrays. One child compiles them first, into
     the disk cache, and says so; this process waits for that before its own tasks that need them instead
-    of compiling them a second time."""
+    of compiling them a second time. (The general SVD path is not linked but called through pointers,
+    :func:`svd_at`: it is a unit of the plan like a task, ``svd_general``, needed only to run.)"""
     m, n = shape.m, shape.n
-    if m == 1 or n == 1:
-        svd = []
-    else:
-        if (m, n) == (2, 2):
-            svd = [("sv_2x2", (_F8,) * 4)]
-        elif (m, n) == (3, 3):
-            svd = [("sv_3x3", (_F8,) * 9), ("_scaled_general", _SVD_ARGS)]
-        else:
-            svd = [("sv_general", _SVD_ARGS), ("_scaled_general", _SVD_ARGS)]
+    svd = {(2, 2): [("sv_2x2", (_F8,) * 4)], (3, 3): [("sv_3x3", (_F8,) * 9)]}.get((m, n), [])
     return [*svd, ("_scratch", (ct,))]
 
 
@@ -943,8 +1005,7 @@ _CHILD_CODE = ("import pickle, sys\n"
                "    kernels._FUNCS[name].compile(sig)\n")
 
 
-_SHARED_FUNCS = {"sv_2x2": _svd.sv_2x2, "sv_3x3": _svd.sv_3x3, "sv_general": _svd.sv_general,
-                 "_scaled_general": _svd._scaled_general, "_scratch": _scratch}
+_SHARED_FUNCS = {"sv_2x2": _svd.sv_2x2, "sv_3x3": _svd.sv_3x3, "_scratch": _scratch}
 
 
 def _plan(missing: list[str], max_children: int, child_start: float = _CHILD_START_S,
@@ -960,13 +1021,29 @@ def _plan(missing: list[str], max_children: int, child_start: float = _CHILD_STA
         together = [u for u in units if u[0] in group]
         if len(together) > 1:
             units = [u for u in units if u[0] not in group] + [[n for n in group if [n] in together]]
+    units.sort(key=lambda u: -sum(costs[t] for t in u))
     nchild = max(0, min(len(units) - 1, max_children))
-    loads = [parent_start] + [child_start] * nchild
-    plan: list[list[str]] = [[] for _ in loads]
-    for u in sorted(units, key=lambda u: -sum(costs[t] for t in u)):
-        w = min(range(len(loads)), key=lambda i: loads[i])
+    starts = [parent_start] + [child_start] * nchild
+    cost = [sum(costs[t] for t in u) for u in units]
+
+    def makespan(assign):
+        loads = list(starts)
+        for c, w in zip(cost, assign):
+            loads[w] += c
+        return max(loads)
+
+    if len(starts) ** len(units) <= 4096:  # a handful of units: the best assignment (the first of equals)
+        assign = min(itertools.product(range(len(starts)), repeat=len(units)), key=makespan)
+    else:  # longest first to the least-loaded worker
+        loads = list(starts)
+        assign = []
+        for c in cost:
+            w = min(range(len(loads)), key=lambda i: loads[i])
+            assign.append(w)
+            loads[w] += c
+    plan: list[list[str]] = [[] for _ in starts]
+    for u, w in zip(units, assign):
         plan[w].extend(u)
-        loads[w] += sum(costs[t] for t in u)
     return [plan[0]] + [g for g in plan[1:] if g]
 
 
@@ -984,8 +1061,12 @@ class _Compiling:
         self.children: list = []
         self.watcher: threading.Thread | None = None
         self.shared_ready = threading.Event()  # set when the helper child has cached _SHARED, or is gone
-        sigs = {n: _ARGS[n](typeof(shape), ct) for n in names}
-        missing = [n for n in names if _key(n, shape, ct) not in _COMPILED and not _cached(n, sigs[n])]
+        # the helpers compiled like tasks: the general SVD path (called through pointers) where the tasks may
+        # call it, and the decoder where a workspace search runs
+        units = (*names, *(("svd_general",) if takes_general_svd(shape) and _NEEDS_SHARED.intersection(names) else ()),
+                 *(("decode",) if "ws_piece" in names else ()))
+        sigs = {n: _ARGS[n](typeof(shape), ct) for n in units}
+        missing = [n for n in units if _key(n, shape, ct) not in _COMPILED and not _cached(n, sigs[n])]
         try:
             cap = int(os.environ.get("ISOCULL_COMPILE_PROCESSES", "8"))
         except ValueError:
@@ -1028,7 +1109,7 @@ class _Compiling:
         """Compile this process's share, wait for the children, then load every task of ``names``."""
         try:
             for n in self.mine:
-                if n in names:
+                if n in names or n in _HELPERS:
                     if n in _NEEDS_SHARED:
                         self.shared_ready.wait(120.0)
                     _compiled(n, ctx)
@@ -1163,17 +1244,18 @@ class Kernels:
 
     def __init__(self, matrix_kernel):
         self.matrix_kernel = matrix_kernel
-        self._ref: tuple[int, int, int] | None = None
+        self._ref: dict[Shape, tuple[int, ...]] = {}
 
-    @property
-    def ref(self) -> tuple[int, int, int]:
-        """The kernel as the tasks take it (:func:`kernel_ref`), looked up once per process."""
-        if self._ref is None:
-            self._ref = kernel_ref(self.matrix_kernel)
-        return self._ref
+    def ref(self, ctx) -> tuple[int, ...]:
+        """The kernel as the tasks of ctx's shape take it (:func:`kernel_ref`), looked up once per process."""
+        sh = shape_of(ctx)
+        r = self._ref.get(sh)
+        if r is None:
+            r = self._ref[sh] = kernel_ref(self.matrix_kernel, sh)
+        return r
 
     def __getstate__(self):
-        return {"matrix_kernel": self.matrix_kernel, "_ref": None}  # addresses mean nothing in another process
+        return {"matrix_kernel": self.matrix_kernel, "_ref": {}}  # addresses mean nothing in another process
 
     def ws_search(self, d, ctx, s_hat, inc, early, block):
         """The whole workspace of design d (5.4)/(5.16): (lo, i_lo, hi, i_hi, evals, n_unreach, n_nonfinite, complete)."""
@@ -1209,7 +1291,7 @@ class Kernels:
         evals = nu = nn = 0
         rb = 1
         nthreads = _threads()
-        mk = self.ref
+        mk = self.ref(ctx)
         while start < last:
             blocks = [(a, min(last, a + block)) for a in range(start, min(last, start + rb * block), block)]
             split = 1 if len(blocks) >= nthreads else nthreads  # one block: share it between the threads
@@ -1241,7 +1323,7 @@ class Kernels:
         """
         fn = _compiled("sweep_chunk", ctx)
         nchunk = 64 if end - start > 4096 else 1
-        recs = _run_tasks(fn, [(self.ref, a, b, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
+        recs = _run_tasks(fn, [(self.ref(ctx), a, b, ctx, ub, lb, alive, xa, xb, s_hat, inc, base)
                                for a, b in _ranges(start, end, nchunk)])
         best, bidx = -math.inf, -1
         for r in recs:
@@ -1265,7 +1347,7 @@ class Kernels:
         """
         fn = _compiled("exhaustive_chunk", ctx)
         nchunk = 64 if end - start > 64 else 1
-        recs = _run_tasks(fn, [(self.ref, a, b, start, ctx, values) for a, b in _ranges(start, end, nchunk)])
+        recs = _run_tasks(fn, [(self.ref(ctx), a, b, start, ctx, values) for a, b in _ranges(start, end, nchunk)])
         return tuple(sum(r[i] for r in recs) for i in range(4))
 
 

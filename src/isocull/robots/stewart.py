@@ -106,7 +106,9 @@ def _jacobian(p, x, out):
     once per value of η: :attr:`isocull.designspace.DesignSpace.tail_table`); the arithmetic is
     that of :func:`stewart_geometry`'s points, operation for operation. ``_leg`` is
     a compiled function that LLVM inlines, not one inlined by Numba: 0.4 s less to compile, and
-    Table 5.5's certified sweep and workspace search 3 % faster (2026-12-18, docs/benchmarks.md).
+    Table 5.5's certified sweep and workspace search 3 % faster (2026-12-18, docs/benchmarks.md). The leg
+    index is passed as a typed ``np.int64``: a literal 0…5 would have Numba compile ``_leg`` six times,
+    once per value (1.2 s of a first run; LLVM folds the typed constant the same way).
     """
     l1, l4, l5, l6, l7, l8 = p[0], p[1], p[2], p[3], p[4], p[5]
     cb, sb, cp, sp = p[11], p[12], p[13], p[14]  # cos, sin of η1 and η2 (parameter_extra)
@@ -128,19 +130,19 @@ def _jacobian(p, x, out):
     u2x, u2y = l8 * cp, l8 * -sp
     viol = 0.0
     if p[8] != 0.0:  # paired: base pair k's legs to platform pair k, same side
-        viol = _leg(out, 0, x, b0x + t0x, b0y + t0y, q0x + u0x, q0y + u0y, qmin, qmax, viol)
-        viol = _leg(out, 1, x, b0x - t0x, b0y - t0y, q0x - u0x, q0y - u0y, qmin, qmax, viol)
-        viol = _leg(out, 2, x, b1x + t1x, b1y + t1y, q1x + u1x, q1y + u1y, qmin, qmax, viol)
-        viol = _leg(out, 3, x, b1x - t1x, b1y - t1y, q1x - u1x, q1y - u1y, qmin, qmax, viol)
-        viol = _leg(out, 4, x, b2x + t2x, b2y + t2y, q2x + u2x, q2y + u2y, qmin, qmax, viol)
-        viol = _leg(out, 5, x, b2x - t2x, b2y - t2y, q2x - u2x, q2y - u2y, qmin, qmax, viol)
+        viol = _leg(out, np.int64(0), x, b0x + t0x, b0y + t0y, q0x + u0x, q0y + u0y, qmin, qmax, viol)
+        viol = _leg(out, np.int64(1), x, b0x - t0x, b0y - t0y, q0x - u0x, q0y - u0y, qmin, qmax, viol)
+        viol = _leg(out, np.int64(2), x, b1x + t1x, b1y + t1y, q1x + u1x, q1y + u1y, qmin, qmax, viol)
+        viol = _leg(out, np.int64(3), x, b1x - t1x, b1y - t1y, q1x - u1x, q1y - u1y, qmin, qmax, viol)
+        viol = _leg(out, np.int64(4), x, b2x + t2x, b2y + t2y, q2x + u2x, q2y + u2y, qmin, qmax, viol)
+        viol = _leg(out, np.int64(5), x, b2x - t2x, b2y - t2y, q2x - u2x, q2y - u2y, qmin, qmax, viol)
     else:  # hexapod: the platform turned by 180°, leg i to (_HEX_PAIR[i], _HEX_SIDE[i])
-        viol = _leg(out, 0, x, b0x + t0x, b0y + t0y, -(q2x - u2x), -(q2y - u2y), qmin, qmax, viol)
-        viol = _leg(out, 1, x, b0x - t0x, b0y - t0y, -(q1x + u1x), -(q1y + u1y), qmin, qmax, viol)
-        viol = _leg(out, 2, x, b1x + t1x, b1y + t1y, -(q0x - u0x), -(q0y - u0y), qmin, qmax, viol)
-        viol = _leg(out, 3, x, b1x - t1x, b1y - t1y, -(q2x + u2x), -(q2y + u2y), qmin, qmax, viol)
-        viol = _leg(out, 4, x, b2x + t2x, b2y + t2y, -(q1x - u1x), -(q1y - u1y), qmin, qmax, viol)
-        viol = _leg(out, 5, x, b2x - t2x, b2y - t2y, -(q0x + u0x), -(q0y + u0y), qmin, qmax, viol)
+        viol = _leg(out, np.int64(0), x, b0x + t0x, b0y + t0y, -(q2x - u2x), -(q2y - u2y), qmin, qmax, viol)
+        viol = _leg(out, np.int64(1), x, b0x - t0x, b0y - t0y, -(q1x + u1x), -(q1y + u1y), qmin, qmax, viol)
+        viol = _leg(out, np.int64(2), x, b1x + t1x, b1y + t1y, -(q0x - u0x), -(q0y - u0y), qmin, qmax, viol)
+        viol = _leg(out, np.int64(3), x, b1x - t1x, b1y - t1y, -(q2x + u2x), -(q2y + u2y), qmin, qmax, viol)
+        viol = _leg(out, np.int64(4), x, b2x + t2x, b2y + t2y, -(q1x - u1x), -(q1y - u1y), qmin, qmax, viol)
+        viol = _leg(out, np.int64(5), x, b2x - t2x, b2y - t2y, -(q0x + u0x), -(q0y + u0y), qmin, qmax, viol)
     return viol
 
 
