@@ -82,31 +82,36 @@ def test_compile_plan_shares_the_tasks_out():
 
     import isocull.kernels as K
 
-    C = K._COMPILE_S
-    assert C["sweep_chunk"] > C["ws_piece"] > C["alive_chunk"] and C["ws_piece"] + C["exhaustive_chunk"] > C["sweep_chunk"]
+    # the plan's own estimates are re-measured from time to time: these fixed ones keep the cases apart
+    C = {"sweep_chunk": 5.4, "ws_piece": 4.1, "exhaustive_chunk": 1.7, "alive_chunk": 1.5, "svd_general": 1.7,
+         "decode": 0.5}
+    assert set(C) == set(K._COMPILE_S) == set(K._COMPILE_S_SMALL) == set(K._FUNCS)
 
-    def makespan(plan, child_start, parent_start=0.0):
-        return max(s + sum(C[t] for t in g) for s, g in zip([parent_start] + [child_start] * (len(plan) - 1), plan))
+    def plan(units, children, child_start=K._CHILD_START_S, parent_start=0.0):
+        return K._plan(list(units), children, child_start, parent_start, C)
+
+    def makespan(p, child_start, parent_start=0.0):
+        return max(s + sum(C[t] for t in g) for s, g in zip([parent_start] + [child_start] * (len(p) - 1), p))
 
     # a child that starts late gets the workspace task only
-    assert K._plan(list(K.CULLING_TASKS), 1, 3.0) == [["sweep_chunk", "alive_chunk"], ["ws_piece"]]
+    assert plan(K.CULLING_TASKS, 1, 3.0) == [["sweep_chunk", "alive_chunk"], ["ws_piece"]]
     # one that starts early gets the longest task (5.4 + 0.7 s against 4.1 + 1.5 s here): greedy longest-first
     # would give this process the sweep and the child the other two (6.3 s)
-    assert K._plan(list(K.CULLING_TASKS), 1, 0.7) == [["ws_piece", "alive_chunk"], ["sweep_chunk"]]
-    assert makespan(K._plan(list(K.CULLING_TASKS), 1, 0.7), 0.7) == 0.7 + C["sweep_chunk"]
+    assert plan(K.CULLING_TASKS, 1, 0.7) == [["ws_piece", "alive_chunk"], ["sweep_chunk"]]
+    assert makespan(plan(K.CULLING_TASKS, 1, 0.7), 0.7) == 0.7 + C["sweep_chunk"]
     # this process starting later than the child
-    assert K._plan(list(K.CULLING_TASKS), 1, 0.7, 1.5) == [["sweep_chunk"], ["ws_piece", "alive_chunk"]]
-    assert K._plan(list(K.ALL_TASKS), 3, 0.7) == [["ws_piece", "exhaustive_chunk"], ["sweep_chunk"], ["alive_chunk"]]
-    assert K._plan(list(K.CULLING_TASKS), 0) == [["sweep_chunk", "ws_piece", "alive_chunk"]]
-    assert K._plan(["ws_piece"], 4) == [["ws_piece"]] and K._plan([], 4) == [[]]
+    assert plan(K.CULLING_TASKS, 1, 0.7, 1.5) == [["sweep_chunk"], ["ws_piece", "alive_chunk"]]
+    assert plan(K.ALL_TASKS, 3, 0.7) == [["ws_piece", "exhaustive_chunk"], ["sweep_chunk"], ["alive_chunk"]]
+    assert plan(K.CULLING_TASKS, 0) == [["sweep_chunk", "ws_piece", "alive_chunk"]]
+    assert plan(["ws_piece"], 4) == [["ws_piece"]] and plan([], 4) == [[]]
     # a 6 × 6 run: the general SVD path and the decoder are units too, and go where they fit
     units = ["sweep_chunk", "ws_piece", "svd_general", "decode"]
-    plan = K._plan(units, 1, 1.1, 2.6)
-    assert plan == [["sweep_chunk"], ["ws_piece", "svd_general", "decode"]]
+    p = plan(units, 1, 1.1, 2.6)
+    assert p == [["sweep_chunk"], ["ws_piece", "svd_general", "decode"]]
     # no assignment of the units to the two workers finishes sooner
     best = min(makespan([[u for u, w in zip(units, a) if w == k] for k in (0, 1)], 1.1, 2.6)
                for a in itertools.product((0, 1), repeat=len(units)))
-    assert makespan(plan, 1.1, 2.6) == best
+    assert makespan(p, 1.1, 2.6) == best
 
 
 def test_waiting_for_the_helper_child_ends_when_it_reports_or_fails():

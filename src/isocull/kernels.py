@@ -37,7 +37,7 @@ file; the engine calls whatever the pointer holds).
 Why not Numba's parallel loops (``prange``), the first design: its parfor passes deep-copy
 and copy-propagate the loop body's IR at a cost superlinear in its size, and LLVM re-optimizes
 every linked helper once per loop and again for the generated gufunc — 150–170 s for the
-first run on a machine, against 7–12 s now for the first study of a matrix shape, 2 × 2 to 6 × 6 (17–27 s
+first run on a machine, against 6–9 s now for the first study of a matrix shape, 2 × 2 to 6 × 6 (17–27 s
 before the shape was a constant), at the same speed per pair or better (benchmarks.md).
 
 Rules, applied identically by all three (so culling equals exhaustive search):
@@ -952,20 +952,20 @@ def tasks_needed(constrained: bool, exhaustive: bool = False) -> tuple[str, ...]
     t = CULLING_TASKS if constrained else tuple(n for n in CULLING_TASKS if n != "alive_chunk")
     return (*t, "exhaustive_chunk") if exhaustive else t
 # seconds each task's first compilation takes here after the shared helpers (2 cores, 2026-12-18, the tasks
-# compiled per shape and scaling kind; measured one after the other in one process), for sharing them out:
-# shapes with the certificates (≥ 4 × 4; 6 × 6 measured) and those with closed forms (2 × 2 measured). The
-# exhaustive task is the workspace search's loop (_ws_scan) and a few lines, so the two go to one worker.
-_COMPILE_S = {"sweep_chunk": 5.4, "ws_piece": 4.1, "exhaustive_chunk": 1.7, "alive_chunk": 1.5, "svd_general": 1.7,
+# compiled per shape and scaling kind; measured one after the other in one process, /tmp/s/ct.py), for
+# sharing them out: shapes with the certificates (≥ 4 × 4; 6 × 6 measured) and those with closed forms
+# (2 × 2 measured; the general SVD path 3 × 3's fallback). The exhaustive task is the workspace search's
+# loop (_ws_scan) and a few lines, so the two go to one worker.
+_COMPILE_S = {"sweep_chunk": 4.7, "ws_piece": 3.1, "exhaustive_chunk": 1.0, "alive_chunk": 1.5, "svd_general": 1.7,
               "decode": 0.5}
-_COMPILE_S_SMALL = {"sweep_chunk": 3.2, "ws_piece": 1.9, "exhaustive_chunk": 1.0, "alive_chunk": 1.5,
-                    "svd_general": 1.7, "decode": 0.5}
+_COMPILE_S_SMALL = {"sweep_chunk": 3.1, "ws_piece": 1.9, "exhaustive_chunk": 0.9, "alive_chunk": 1.5,
+                    "svd_general": 1.5, "decode": 0.5}
 _TOGETHER = (("ws_piece", "exhaustive_chunk"),)
 _CHILD_START_S = 1.0  # a child's interpreter start-up (imports), before its shared helpers
 _SHARED_S = {"sv_2x2": 0.1, "sv_3x3": 0.5, "_scratch": 0.4}
 #: What this process does between :func:`begin_compile` and its own compiling (building the problem: the
-#: robot kernel and the program interpreter; the Stewart platform's 3.0 s, a planar arm's 1.8 s).
+#: robot kernel and the program interpreter; the Stewart platform and a planar arm both ≈ 1.8 s).
 _PARENT_START_S = 1.8
-_PARENT_START_S_SMALL = 1.8
 
 
 def _big(shape: Shape) -> bool:
@@ -1010,11 +1010,14 @@ _SHARED_FUNCS = {"sv_2x2": _svd.sv_2x2, "sv_3x3": _svd.sv_3x3, "_scratch": _scra
 
 def _plan(missing: list[str], max_children: int, child_start: float = _CHILD_START_S,
           parent_start: float = 0.0, costs: dict[str, float] = _COMPILE_S) -> list[list[str]]:
-    """Tasks per worker: [this process's, child 1's, …], longest first to the least-loaded worker.
+    """Tasks per worker: [this process's, child 1's, …], the assignment that finishes first.
 
     A child starts ``child_start`` seconds in (its start-up and the shared helpers), this process
     ``parent_start`` (what it does before its own compiling); tasks that share
-    a compiled loop (:data:`_TOGETHER`) go to one worker. Children without a task are left out.
+    a compiled loop (:data:`_TOGETHER`) go to one worker. With a handful of units (a run has two to six)
+    every assignment is tried and the first with the least makespan kept (greedy longest-first to the
+    least-loaded worker misses it: 6.3 s against 6.1 s for culling's three tasks with a child starting
+    0.7 s in); with more, greedy. Children without a task are left out.
     """
     units = [[n] for n in missing]
     for group in _TOGETHER:
@@ -1075,7 +1078,7 @@ class _Compiling:
         child_start = _CHILD_START_S + sum(_SHARED_S[n] for n, _ in shared)
         big = _big(shape)
         plan = _plan(missing, max(0, min((os.cpu_count() or 1) - 1, cap)), child_start,
-                     (_PARENT_START_S if big else _PARENT_START_S_SMALL) if early else 0.0,
+                     _PARENT_START_S if early else 0.0,
                      _COMPILE_S if big else _COMPILE_S_SMALL)
         # this process: tasks without the shared helpers first (while the helper child compiles them)
         self.mine = sorted(plan[0], key=lambda n: n in _NEEDS_SHARED)
@@ -1163,12 +1166,13 @@ def precompile(names: tuple[str, ...], ctx: tuple) -> None:
 
     Numba compiles one function at a time in a process (a global lock), and the first run on a
     machine compiles three or four tasks one after the other (≈ 35–45 s). When two or more are
-    missing from the cache and there is more than one CPU, they are shared out, longest first
-    to the least-loaded worker, between this process and child processes (``python -c``, same
+    missing from the cache and there is more than one CPU, they are shared out (:func:`_plan`)
+    between this process and child processes (``python -c``, same
     interpreter and environment, so the same stamped cache entries: :mod:`isocull._cache`),
     which compile theirs into the cache; this process then loads those from it. The first child
-    compiles the SVD helpers that all but one task link before its tasks, and this process waits
-    for them rather than compiling them again. A child that fails, for any reason, costs only its
+    compiles the small helpers that all but one task link (:func:`_shared`) before its tasks, and this
+    process waits for them rather than compiling them again; the general SVD path (:func:`_sv_task`,
+    called through a pointer) and the decoder are units of the plan like the tasks. A child that fails, for any reason, costs only its
     time: the task is compiled here as before. ``ISOCULL_COMPILE_PROCESSES`` caps the children
     (0: none). Started early by :func:`begin_compile`, for the same tasks and ctx type, the
     children are those already running.
