@@ -343,20 +343,7 @@ def sv_3x3(g00, g01, g02, g10, g11, g12, g20, g21, g22) -> tuple[float, float, b
 @njit(**_OPTS)
 def _scaled_general(G, m, n, A, diag, off) -> tuple[float, float]:
     """General path after dividing by the largest |entry| (safe for any magnitude)."""
-    mx = 0.0
-    for i in range(m):
-        for j in range(n):
-            a = abs(G[i, j])
-            if a > mx:
-                mx = a
-    if mx == 0.0:
-        return 0.0, 0.0
-    H = np.empty((m, n))
-    for i in range(m):
-        for j in range(n):
-            H[i, j] = G[i, j] / mx
-    s0, s1 = sv_general(H, m, n, A, diag, off)
-    return s0 * mx, s1 * mx
+    return _scaled_with(G, m, n, _max_abs(G, m, n), A, diag, off, _sv_general_call, None, np.empty((m, n)))
 
 
 @njit(**_OPTS)
