@@ -31,7 +31,6 @@ from numba import njit, prange
 
 MAX_DIM = 8
 
-
 _OPTS = dict(cache=True, nogil=True, error_model="numpy")
 
 

@@ -1066,8 +1066,11 @@ class _Compiling:
         self.shared_ready = threading.Event()  # set when the helper child has cached _SHARED, or is gone
         # the helpers compiled like tasks: the general SVD path (called through pointers) where the tasks may
         # call it, and the decoder where a workspace search runs
-        units = (*names, *(("svd_general",) if takes_general_svd(shape) and _NEEDS_SHARED.intersection(names) else ()),
-                 *(("decode",) if "ws_piece" in names else ()))
+        units = list(names)
+        if takes_general_svd(shape) and _NEEDS_SHARED.intersection(names):
+            units.append("svd_general")
+        if "ws_piece" in names:
+            units.append("decode")
         sigs = {n: _ARGS[n](typeof(shape), ct) for n in units}
         missing = [n for n in units if _key(n, shape, ct) not in _COMPILED and not _cached(n, sigs[n])]
         try:
@@ -1373,7 +1376,6 @@ def _stamp_callees() -> None:
     Numba would otherwise key their cache on this file alone, and a helper that inlines code
     from ``_svd`` or ``expressions`` could be loaded stale after an edit there.
     """
-    from numba.core.caching import FunctionCache
     from numba.core.registry import CPUDispatcher
 
     for obj in list(globals().values()):
