@@ -1,11 +1,11 @@
-"""The stamped on-disk cache (isocull._cache): an edit to a listed file recompiles, nothing else does."""
+"""The stamped on-disk cache (isocull._numba.cache): an edit to a listed file recompiles, nothing else does."""
 
 import importlib.util
 import sys
 
 from numba import njit
 
-from isocull import _cache
+from isocull._numba import cache as _cache
 
 
 def _load(path, dep, name):
@@ -36,7 +36,7 @@ def test_stamped_cache_hits_until_a_dependency_changes(tmp_path):
 
 def test_engine_stamp_covers_the_compiled_modules_and_not_the_rest():
     names = {p.name for p in _cache.engine_sources()}
-    assert {"kernels.py", "_svd.py", "expressions.py", "orientation.py"} <= names
+    assert {"kernels.py", "svd.py", "expressions.py", "orientation.py"} <= names
     assert all(p.exists() for p in _cache.robot_sources())
     assert "stewart.py" in {p.name for p in _cache.robot_sources()} and "cli.py" not in names
 
@@ -48,7 +48,7 @@ def test_every_cached_engine_function_is_stamped_with_the_engine_sources():
     from numba.core.caching import FunctionCache
     from numba.core.registry import CPUDispatcher
 
-    import isocull.kernels as K
+    import isocull.engine.kernels as K
 
     cached = [o for o in vars(K).values() if isinstance(o, CPUDispatcher) and isinstance(o._cache, FunctionCache)]
     assert {"_ws_piece", "_sweep_chunk", "_alive_chunk", "_exhaustive_chunk"} <= {o.py_func.__name__ for o in cached}
@@ -63,9 +63,9 @@ def test_every_problem_has_the_static_ctx_type():
     ctx has the type kernels.CTX_TYPE, planar or spatial, scaled or not, with or without a frame."""
     from numba import typeof
 
-    import isocull.kernels as K
+    import isocull.engine.kernels as K
     from isocull.reproduce import study_path
-    from isocull.study import Problem, load_study, parse_study
+    from isocull.study.problem import Problem, load_study, parse_study
     from test_stewart import _random_stewart_problem
 
     studies = [load_study(study_path(s)) for s in ("table-4.1-row1", "fig-5.2", "rr-mass-fine")]
@@ -80,7 +80,7 @@ def test_compile_plan_shares_the_tasks_out():
     (one compiled loop) together; nothing for children when one task is missing or no child may run."""
     import itertools
 
-    import isocull.kernels as K
+    import isocull.engine.kernels as K
 
     # the plan's own estimates are re-measured from time to time: these fixed ones keep the cases apart
     C = {"sweep_chunk": 5.4, "ws_piece": 4.1, "exhaustive_chunk": 1.7, "alive_chunk": 1.5, "svd_general": 1.7,
@@ -119,7 +119,7 @@ def test_waiting_for_the_helper_child_ends_when_it_reports_or_fails():
     import subprocess
     import threading
 
-    import isocull.kernels as K
+    import isocull.engine.kernels as K
 
     for code, reports in (("print('shared', flush=True); import time; time.sleep(30)", True),
                           ("import sys; sys.exit(3)", False)):
@@ -145,8 +145,8 @@ def test_the_spatial_startup_study_is_a_small_6x6_problem():
     a search: a small problem of the Stewart platform."""
     import tomllib
 
-    from isocull.bench import STARTUP_6X6
-    from isocull.study import Problem, parse_study
+    from isocull.bench.suite import STARTUP_6X6
+    from isocull.study.problem import Problem, parse_study
 
     pr = Problem.from_study(parse_study(tomllib.loads(STARTUP_6X6)))
     assert (pr.rows, pr.cols) == (6, 6) and pr.design.size * pr.workspace.size < 2e7

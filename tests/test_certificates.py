@@ -1,4 +1,4 @@
-"""The certificates' factorizations (isocull._svd.shifted_pd / shifted_pd_both) against eigenvalues.
+"""The certificates' factorizations (isocull.engine.svd.shifted_pd / shifted_pd_both) against eigenvalues.
 
 λ_min(A) > s ⇔ A − sI positive definite, λ_max(A) < s ⇔ sI − A positive definite. The LDLᵀ
 pivot test must answer as the eigenvalues do wherever s is not within rounding of an
@@ -13,8 +13,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
-from isocull._svd import MAX_DIM, extreme_sv, shifted_pd, shifted_pd_both
-from isocull.kernels import certify_cull, down32, ratio_bound, up32
+from isocull.engine.svd import MAX_DIM, extreme_sv, shifted_pd, shifted_pd_both
+from isocull.engine.kernels import certify_cull, down32, ratio_bound, up32
 
 
 @njit(cache=True)
@@ -86,7 +86,7 @@ def test_non_finite_and_degenerate_inputs_are_not_certified():
 def test_rayleigh_lower_bounds_lambda_max(k, cond, seed):
     """The σ_max certificate's bound: ≤ λ_max, and ≥ both the largest diagonal entry and the
     Rayleigh quotient of that column (the second moment ratio can only sharpen it)."""
-    from isocull._svd import rayleigh_lower
+    from isocull.engine.svd import rayleigh_lower
 
     A, lam = _gram(np.random.default_rng(seed), k, cond)
     b = rayleigh_lower(A, k)
@@ -137,7 +137,7 @@ def test_certified_culls_are_culls_of_the_exact_path(seed, m, n, scale, rel, sto
 
 def test_column_norms_cull_before_the_gram_matrix():
     """The pretest: σ_min ≤ min_j ‖ĝ_j‖ and σ_max ≥ max_j ‖ĝ_j‖ (the Gram matrix's diagonal)."""
-    from isocull._svd import gram_diag_into, gram_into
+    from isocull.engine.svd import gram_diag_into, gram_into
 
     rng = np.random.default_rng(5)
     H = np.zeros((MAX_DIM, MAX_DIM))
@@ -160,7 +160,7 @@ def test_column_norms_cull_before_the_gram_matrix():
 def test_a_singular_pose_is_not_certified_against_a_zero_minimum():
     """With the running σ_min at 0 (a singular pose seen), another exactly singular pose must reach the
     exact path: it ties x̲, and ties go to the smaller pose index. A regular one is still certified."""
-    from isocull.kernels import certify_pose
+    from isocull.engine.kernels import certify_pose
 
     rng = np.random.default_rng(2)
     H = np.zeros((MAX_DIM, MAX_DIM))

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from isocull.cli import main
+from isocull.cli.main import main
 
 EX = Path(__file__).resolve().parents[1] / "examples"
 
@@ -114,7 +114,7 @@ def test_reproduce_list_and_robots(capsys):
 @pytest.mark.parametrize("name", sorted(p.name for p in EX.glob("*.toml")))
 def test_examples_are_valid_studies(name):
     """Every example study file validates and builds a problem."""
-    from isocull.study import Problem, load_study
+    from isocull.study.problem import Problem, load_study
 
     p = Problem.from_study(load_study(EX / name))
     assert p.design.size > 0 and p.workspace.size > 0
@@ -122,7 +122,7 @@ def test_examples_are_valid_studies(name):
 
 def test_bench_certificates_row():
     """The certificates row of `bench` (issue 9): per-pair times of both loops with and without them."""
-    from isocull.bench import bench_certificates
+    from isocull.bench.suite import bench_certificates
 
     r = bench_certificates(poses=4000, designs=4000, repeats=1)
     assert r["study"] == "table-5.5" and r["threads"] == 1
@@ -133,8 +133,8 @@ def test_bench_certificates_row():
 
 def test_bench_certificate_study_row():
     """The whole-study row (issue 9, item 4): both runs alternate, find one optimum, report rates."""
-    from isocull.bench import bench_certificate_study
-    from isocull.study import parse_study
+    from isocull.bench.suite import bench_certificate_study
+    from isocull.study.problem import parse_study
     from test_stewart import _random_stewart_problem
 
     r = bench_certificate_study(parse_study({"name": "stewart-small", **_random_stewart_problem(3)}), repeats=1)

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from isocull.cli import main
+from isocull.cli.main import main
 from isocull.coarse_fine import CoarseFine, Foam, Stage, coupling_damping, limit_checks, monotonicity, simulate_hybrid
 from isocull.errors import StudyError
 

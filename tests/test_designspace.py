@@ -10,10 +10,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from isocull.designspace import Axis, DesignSpace, grid_values
+from isocull.model.designspace import Axis, DesignSpace, grid_values
 from isocull.errors import ExpressionError, StudyError
-from isocull.expressions import STACK, evaluate, names_read
-from isocull.kernels import advance, decode_a, decode_next, digits_of
+from isocull.model.expressions import STACK, evaluate, names_read
+from isocull.engine.kernels import advance, decode_a, decode_next, digits_of
 from isocull.robots import margin_forearm
 
 
@@ -93,7 +93,7 @@ _SPECIAL = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_
 @given(_SPECIAL, _SPECIAL)
 def test_fused_program_forms_equal_the_stack_forms(a, b):
     """A copy and a ± × ÷ of two parameters run as one fused operation, bit for bit what the stack form gives."""
-    from isocull import expressions as ex
+    from isocull.model import expressions as ex
 
     slots = {"a": 0, "b": 1, "c": 2}
     for src, op in (("a + b", 4), ("a - b", 5), ("a * b", 6), ("a / b", 7), ("b", None)):
@@ -111,7 +111,7 @@ def test_fused_program_forms_equal_the_stack_forms(a, b):
 @given(st.lists(st.integers(1, 7), min_size=0, max_size=5), st.data())
 def test_odometer_digits_equal_division(sizes, data):
     """Counting a range of designs' digits (the sweep's and feasibility loop's decoding) gives their mixed-radix digits."""
-    from isocull.kernels import advance, digits_of
+    from isocull.engine.kernels import advance, digits_of
 
     sz = np.array(sizes, dtype=np.int64)
     n = int(np.prod(sz)) if sizes else 1
@@ -201,7 +201,7 @@ def test_incremental_decode_equals_the_whole_decode(nax, derived_src, constraint
 
 
 def test_tail_split_keeps_the_order_and_refuses_forward_references():
-    from isocull.designspace import tail_split
+    from isocull.model.designspace import tail_split
 
     d = (("l4", "L*l6"), ("eta2", "eta1"), ("l8", "L*l1"), ("x", "2*eta2"))
     assert tail_split(d, "eta1") == ([("l4", "L*l6"), ("l8", "L*l1")], [("eta2", "eta1"), ("x", "2*eta2")])

@@ -1,4 +1,4 @@
-"""The ray backend (isocull.distributed): the local engine's result, bit for bit, on any shard
+"""The ray backend (isocull.search.ray): the local engine's result, bit for bit, on any shard
 layout; recovery from a killed actor and from a stopped driver; the API around it.
 
 Ray starts once for the module (4 logical CPUs, no dashboard) with a pool of four actors that
@@ -14,11 +14,11 @@ import sys
 
 import pytest
 
-from isocull.cull import CullingSolver, cull
+from isocull.search.culling import CullingSolver, cull
 from isocull.errors import CheckpointError, StudyError
 from isocull.result import Status
 from isocull.reproduce import study_path
-from isocull.study import Problem, load_study, parse_study
+from isocull.study.problem import Problem, load_study, parse_study
 
 try:
     import ray
@@ -55,7 +55,7 @@ STUDIES = {
 @pytest.fixture(scope="module")
 def pool():
     """A local Ray instance (workers find tests/synthetic.py on PYTHONPATH) and four idle actors."""
-    from isocull.distributed import actor_pool
+    from isocull.search.ray import actor_pool
 
     ray.init(num_cpus=4, include_dashboard=False, log_to_driver=False,
              runtime_env={"env_vars": {"PYTHONPATH": TESTS}})
@@ -70,7 +70,7 @@ def problems():
 
 
 def _run(problem, pool, **kw):
-    from isocull.distributed import RaySolver
+    from isocull.search.ray import RaySolver
 
     return RaySolver(problem, pool=pool, **kw).run()
 
@@ -106,7 +106,7 @@ def test_random_problems_equal_local_on_an_uneven_layout(pool):
 @needs_ray
 def test_messages_per_round_are_small_and_do_not_grow_with_N(problems, pool):
     """Per round and actor the driver sends and receives under 1 kB, whatever N (only poses, ŝ, culls, bounds)."""
-    from isocull.distributed import RaySolver
+    from isocull.search.ray import RaySolver
 
     s = RaySolver(problems["table-4.1-row1"], workers=4, pool=pool)
     s.run()
@@ -119,7 +119,7 @@ def test_messages_per_round_are_small_and_do_not_grow_with_N(problems, pool):
 def test_killed_actor_restarts_from_its_shard_checkpoint(problems, pool, tmp_path):
     """Actors killed between loops and in the middle of a sweep call are restarted from their shard
     checkpoints; the run completes with the uninterrupted result."""
-    from isocull.distributed import RaySolver
+    from isocull.search.ray import RaySolver
 
     problem = problems["gii-nonsmooth-unreachable"]
     ref = cull(problem)
@@ -180,7 +180,7 @@ def test_callback_stop_returns_stopped_and_resumes(problems, pool, tmp_path):
 @needs_ray
 def test_checkpoint_of_another_study_or_a_file_is_refused(problems, pool, tmp_path):
     """A checkpoint directory written for one study cannot seed another; a file is not a directory."""
-    from isocull.distributed import RaySolver
+    from isocull.search.ray import RaySolver
 
     ck = tmp_path / "ck"
     _run(problems["gii-ties-unreachable"], pool, workers=2, checkpoint=ck)
@@ -194,7 +194,7 @@ def test_checkpoint_of_another_study_or_a_file_is_refused(problems, pool, tmp_pa
 @needs_ray
 def test_bench_ray_reports_times_messages_and_a_model(pool):
     """bench_ray measures 1 and 2 actors against the local engine and fits T(K) = T_s + T_p/K + R(t_0 + t_1 K)."""
-    from isocull.distributed import bench_ray
+    from isocull.search.ray import bench_ray
 
     out = bench_ray("table-4.1-row1", workers=(1, 2), repeats=1, pool=pool)
     assert [r["workers"] for r in out["runs"]] == [1, 2]
@@ -209,8 +209,8 @@ def test_pose_ranges_combine_to_the_whole_workspace_search():
     total orders) to the whole search: the same extremes, poses and counts, whatever the cut points."""
     import numpy as np
 
-    from isocull.distributed import combine_extremes
-    from isocull.kernels import WS_START
+    from isocull.search.ray import combine_extremes
+    from isocull.engine.kernels import WS_START
     from test_cull_equals_exhaustive import random_study
 
     rng = np.random.default_rng(0)
@@ -240,7 +240,7 @@ def test_missing_ray_is_a_clear_study_error(monkeypatch):
 
 def test_backend_arguments_are_validated():
     """Unknown backends, workers < 1 and ray options with the local backend are StudyErrors; local runs as cull."""
-    from isocull.distributed import cull_problem, shard_layout
+    from isocull.search.ray import cull_problem, shard_layout
 
     problem = Problem.from_study(load_study(study_path("table-4.1-row1")))
     with pytest.raises(StudyError, match="unknown backend"):
@@ -255,7 +255,7 @@ def test_backend_arguments_are_validated():
 
 def test_add_backend_options_extends_the_run_subcommand():
     """--backend, --address and --workers land on the run subparser, with choices and a positive K."""
-    from isocull.distributed import add_backend_options
+    from isocull.search.ray import add_backend_options
 
     p = argparse.ArgumentParser()
     sub = p.add_subparsers(dest="cmd")

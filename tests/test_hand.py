@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from isocull.cli import main
+from isocull.cli.main import main
 from isocull.errors import StudyError
-from isocull.haptics.hand import PRESETS, task_preset
-from isocull.study import Problem, parse_study
+from isocull.model.hand import PRESETS, task_preset
+from isocull.study.problem import Problem, parse_study
 
 
 def test_presets_are_the_thesis_scalings():

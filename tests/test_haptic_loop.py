@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from isocull.cli import main
+from isocull.cli.main import main
 from isocull.haptics import control
 from isocull.haptics.corner import TOO_STIFF, run_corner, stability
 from isocull.haptics.device import SimulatedPen

@@ -8,7 +8,7 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from isocull import indices
+from isocull.engine import indices
 from isocull.errors import ShapeError
 
 

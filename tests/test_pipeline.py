@@ -1,4 +1,4 @@
-"""The engine's compiler pipeline (isocull._pipeline): its faster passes give Numba's own results."""
+"""The engine's compiler pipeline (isocull._numba.pipeline): its faster passes give Numba's own results."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ from numba.core.compiler import Compiler, CompilerBase, DefaultPassBuilder
 from numba.core.compiler_machinery import FunctionPass, register_pass
 from numba.core.typed_passes import PreLowerStripPhis
 
-from isocull import _pipeline
-from isocull._pipeline import EnginePipeline
-from isocull._svd import gram_diag_into
+from isocull._numba import pipeline as _pipeline
+from isocull._numba.pipeline import EnginePipeline
+from isocull.engine.svd import gram_diag_into
 
 
 @njit(inline="always")
@@ -135,7 +135,7 @@ def _constant_sizes(a, out):
 def test_simplification_after_the_phis_are_gone():
     """Copy propagation with Numba's simplify_CFG on SSA phis miscompiled this (each entry the running sum).
 
-    ``isocull._svd.gram_diag_into`` called with literal sizes, as the certificates call it for 6 × 6; the
+    ``isocull.engine.svd.gram_diag_into`` called with literal sizes, as the certificates call it for 6 × 6; the
     old pass placement gave the diagonal [c0, c0 + c1, c0 + c1 + c2, …] for column sums of squares c.
     """
     a = np.random.default_rng(3).standard_normal((4, 4))
@@ -197,7 +197,7 @@ def test_the_shape_is_a_constant_and_other_shapes_code_is_compiled_out():
     other shapes' callees are not even typed (so not compiled). Outside it, sh.m / sh.n are constants too."""
     from numba import typeof, types
 
-    from isocull._pipeline import Shape
+    from isocull._numba.pipeline import Shape
 
     ours = njit(pipeline_class=EnginePipeline)(_shape_task)
     plain = njit(_shape_task)
@@ -233,7 +233,7 @@ def test_the_scaling_kind_is_a_constant_too():
     task compiled without it holds no general-scaling code; the two kinds are two types (two compiled tasks)."""
     from numba import typeof, types
 
-    from isocull._pipeline import Shape
+    from isocull._numba.pipeline import Shape
 
     ours = njit(pipeline_class=EnginePipeline)(_kind_task)
     for general in (False, True):
@@ -246,8 +246,8 @@ def test_the_scaling_kind_is_a_constant_too():
 
 def test_shape_of_a_problem_says_whether_its_scaling_is_general():
     """kernels.shape_of: general for an end-effector frame or a rotated S'_R; not for none or a diagonal S_T."""
-    from isocull.kernels import shape_of
-    from isocull.study import Problem, parse_study
+    from isocull.engine.kernels import shape_of
+    from isocull.study.problem import Problem, parse_study
 
     base = {"robot": "planar-rr", "matrix": "jacobian", "design": {"axes": {"l1": {"values": [1.0, 2.0]},
                                                                             "l2": {"values": [1.0]}}},

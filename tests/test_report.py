@@ -1,4 +1,4 @@
-"""`isocull report` and `isocull reproduce --html`: self-contained HTML pages (isocull.report).
+"""`isocull report` and `isocull reproduce --html`: self-contained HTML pages (isocull.viz.report).
 
 The study is the shipped Table 4.1 row 1 (planar RR, inertia GII; 36,481 designs × 121 poses, culled
 in well under a second once compiled). Browser tests need ``pip install 'playwright>=1.40'`` and
@@ -23,10 +23,10 @@ import numpy as np
 import pytest
 from browser import playwright_and_chromium
 
-from isocull.cli import main
+from isocull.cli.main import main
 from isocull.reproduce import Reproduction, study_path
-from isocull.report import evaluate_workspace, mechanism_lines, reproduction_page
-from isocull.study import Problem, load_study
+from isocull.viz.report import evaluate_workspace, mechanism_lines, reproduction_page
+from isocull.study.problem import Problem, load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 FIGURE = ROOT / "docs" / "figures" / "report-example.png"
@@ -114,7 +114,7 @@ def test_report_of_a_result_without_its_study(pages, tmp_path):
 def test_sigma_over_the_workspace_matches_the_engine():
     """The optimum's σ_min and σ_max evaluated pose by pose have the extremes the search reported (min σ_min,
     max σ_max, their ratio the GII); a subsample keeps the requested poses and the same values there."""
-    from isocull.cull import cull
+    from isocull.search.culling import cull
 
     problem = Problem.from_study(load_study(STUDY))
     res = cull(problem)
@@ -163,7 +163,7 @@ def test_mechanism_drawings_follow_the_kinematics():
 
 def test_a_robot_without_a_drawing_says_so():
     """For a robot the report cannot draw (a spatial one), the page gets a sentence instead of a figure."""
-    from isocull.report import _mechanism_figure
+    from isocull.viz.report import _mechanism_figure
 
     uri, note = _mechanism_figure(SimpleNamespace(robot=SimpleNamespace(name="stewart")), None)
     assert uri is None and "No drawing" in note and "stewart" in note

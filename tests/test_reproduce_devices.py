@@ -9,7 +9,7 @@ import pytest
 
 from isocull.reproduce import reproduce
 from isocull.reproduce.devices import _angles, semi_dextrous, orientation_set, workspaces
-from isocull.orientation import rotation
+from isocull.model.orientation import rotation
 
 
 def test_angle_inversion():
@@ -41,7 +41,7 @@ def test_stricter_orientations_shrink():
 
 
 def test_figures_written(tmp_path):
-    from isocull.cli import main
+    from isocull.cli.main import main
 
     assert main(["reproduce", "fig-7.4", "--quick", "--plots", str(tmp_path)]) == 0
     assert (tmp_path / "fig-7.4.png").stat().st_size > 10_000

@@ -63,7 +63,7 @@ def test_velocity_study_scaling_reading():
 
 
 def test_fig_7_6_is_written(tmp_path: Path):
-    from isocull.cli import main
+    from isocull.cli.main import main
 
     rc = main(["reproduce", "fig-7.6", "--quick", "--plots", str(tmp_path)])
     assert rc == 0

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from isocull.cli import main
+from isocull.cli.main import main
 from isocull.reproduce import reproduce
 
 

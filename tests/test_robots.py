@@ -140,7 +140,7 @@ def test_rpr_jacobian_and_reach():
 
 def test_parallel_inverse_jacobian_and_mirror_symmetry():
     """3-RPR (A.65–A.66): J = ∂q/∂(x, y, θ) of the leg lengths; mirroring swaps legs 2, 3 and θ0 → −θ0."""
-    from isocull.indices import extreme_singular_values
+    from isocull.engine.indices import extreme_singular_values
     from isocull.robots import PlanarParallel
 
     def legs(r, x):
@@ -203,8 +203,8 @@ def test_five_bar_inverse_jacobian_matches_finite_differences(branches):
 
 def test_five_bar_table_5_4_kinematic_gii():
     """Table 5.4: solutions A and B have kinematic GII 0.366 and 0.246 (w = 10, Δw = 0.1, elbow-out)."""
-    from isocull.cull import exhaustive
-    from isocull.study import Problem, parse_study
+    from isocull.search.culling import exhaustive
+    from isocull.study.problem import Problem, parse_study
 
     def gii_of(**kw):
         st = parse_study({"robot": "five-bar", "matrix": "jacobian", "index": "gii", "robot_parameters": kw,

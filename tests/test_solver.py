@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from isocull.cull import CullingSolver, cull, exhaustive
+from isocull.search.culling import CullingSolver, cull, exhaustive
 from isocull.errors import CheckpointError
 from isocull.result import Status
-from isocull.study import Problem, parse_study
+from isocull.study.problem import Problem, parse_study
 
 
 def _study(**over):
@@ -105,7 +105,7 @@ def test_state_is_at_most_nine_bytes_per_design():
 
 def test_on_boundary_names_the_axes_whose_edge_holds_the_optimum(capsys):
     """The optimum of the RR mass study sits inside l1's range only when the range is wide enough."""
-    from isocull.cli import main
+    from isocull.cli.main import main
 
     wide = cull(_study())
     assert set(wide.on_boundary) <= {"l1", "l2"}
@@ -173,10 +173,10 @@ def test_result_does_not_depend_on_the_thread_count(block):
 
 
 def test_prefetch_hint_compiles_for_any_layout_and_changes_nothing():
-    """isocull.kernels.prefetch_row (the workspace search's pose prefetch) on C-contiguous and strided arrays."""
+    """isocull.engine.kernels.prefetch_row (the workspace search's pose prefetch) on C-contiguous and strided arrays."""
     from numba import njit
 
-    from isocull.kernels import prefetch_row
+    from isocull.engine.kernels import prefetch_row
 
     @njit
     def touch(a):

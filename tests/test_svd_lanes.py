@@ -8,8 +8,8 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from isocull._svd import batch_extreme_sv_scalar as batch_extreme_sv
-from isocull._svd_lanes import LANES, batch_extreme_sv6
+from isocull.engine.svd import batch_extreme_sv_scalar as batch_extreme_sv
+from isocull.engine.svd_lanes import LANES, batch_extreme_sv6
 
 EPS = np.finfo(float).eps
 N = 6

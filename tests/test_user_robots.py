@@ -14,10 +14,10 @@ import textwrap
 
 import pytest
 
-from isocull.cli import main
-from isocull.cull import cull
+from isocull.cli.main import main
+from isocull.search.culling import cull
 from isocull.robots import get_robot
-from isocull.study import load_study, parse_study
+from isocull.study.problem import load_study, parse_study
 
 ARM = '''
 import math

@@ -203,7 +203,7 @@ def _args(**kw):
 
 
 def test_cli_writes_the_replay(tmp_path, capsys):
-    from isocull.cli import main
+    from isocull.cli.main import main
 
     rec_file, out = tmp_path / "run.json", tmp_path / "replay.html"
     rec_file.write_text(json.dumps(_record(30)))

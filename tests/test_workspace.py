@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from isocull.errors import StudyError
-from isocull.workspace import (
+from isocull.model.workspace import (
     Workspace,
     choose_tip_samples,
     rotational_sample_target,
@@ -72,7 +72,7 @@ def test_symmetry_reduction_and_errors():
 def test_search_order_is_farthest_first_then_coarse_to_fine(M, seed, levels):
     """Workspace.order: a permutation sorted by −‖z‖² (rounded), ties by coarse-to-fine rank, i.e.
     np.lexsort((rank, −key)), the definition; few distinct distances make many ties."""
-    from isocull.workspace import coarse_to_fine
+    from isocull.model.workspace import coarse_to_fine
 
     rng = np.random.default_rng(seed)
     pts = rng.integers(0, levels + 1, size=(M, 2)).astype(float)

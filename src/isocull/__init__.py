@@ -7,13 +7,13 @@ Implements L. Stocco, *Robot Design Optimization with Haptic Interface Applicati
 
 from __future__ import annotations
 
-from isocull.cull import CullingSolver, Progress, cull, exhaustive, solve
-from isocull.designspace import Axis, DesignSpace
+from isocull.search.culling import CullingSolver, Progress, cull, exhaustive, solve
+from isocull.model.designspace import Axis, DesignSpace
 from isocull.errors import IsocullError, StudyError
 from isocull.result import LoopRow, Result, Status
 from isocull.robots import get_robot, known_robots, register
-from isocull.study import Problem, Study, load_study, parse_study
-from isocull.workspace import Workspace
+from isocull.study.problem import Problem, Study, load_study, parse_study
+from isocull.model.workspace import Workspace
 
 __all__ = [
     "Axis",

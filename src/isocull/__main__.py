@@ -1,5 +1,5 @@
 """``python -m isocull`` is the ``isocull`` command."""
 
-from isocull.cli import entry
+from isocull.cli.main import entry
 
 entry()

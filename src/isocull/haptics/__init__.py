@@ -1,6 +1,6 @@
 """Haptic-interface data and tools (thesis chapters 6 and 8).
 
-* :mod:`isocull.haptics.hand`: the human hand's force, torque and velocity capabilities
+* :mod:`isocull.model.hand`: the human hand's force, torque and velocity capabilities
   (Table 6.1, Fig 6.9, Table 2.1) and the task scalings chapter 7 builds from them;
 * :mod:`isocull.haptics.pen`: the 5-DOF Twin-Pantograph pen as a device: design, fast kinematics;
 * :mod:`isocull.haptics.datasheet`: Table 8.1 from a design (``isocull device datasheet``);

@@ -232,7 +232,7 @@ def main_corner(args) -> int:
     ok = all(r.stable == expected[r.label] for r in runs)
     plots: list[str] = []
     if args.plots:
-        from isocull.plots_haptics import corner_figures
+        from isocull.viz.haptics import corner_figures
 
         plots = corner_figures(runs, args.plots)
     report = {"test": "§8.6 hard contact in the stiff box's corner", "phases": [list(p) for p in PHASES],

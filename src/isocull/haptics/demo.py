@@ -108,7 +108,7 @@ def main_demo(args) -> int:
     report = {"env": r["env"], "duration_s": r["duration_s"], "summary": r["summary"], "faults": r["faults"],
               "peak_force_N": r["peak_force_N"]}
     if args.plots:
-        from isocull.plots_haptics import environment_figure
+        from isocull.viz.haptics import environment_figure
 
         t = r["record"]["t"]
         extra = {k: (t, v) for k, v in r["traces"].items()}

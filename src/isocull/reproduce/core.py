@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any
 
-from isocull.cull import cull
-from isocull.study import parse_study
+from isocull.search.culling import cull
+from isocull.study.problem import parse_study
 
 __all__ = ["Reproduction", "optimum_rows", "study_path", "value_of"]
 
@@ -27,7 +27,7 @@ class Reproduction:
     rows: list[dict[str, Any]] = field(default_factory=list)
     reported: list[dict[str, Any]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
-    data: dict[str, Any] = field(default_factory=dict)  # for figures (isocull.plots); not in to_dict()
+    data: dict[str, Any] = field(default_factory=dict)  # for figures (isocull.viz.plots); not in to_dict()
     seconds: float = math.nan  # wall time of the run (set by reproduce())
     quick: bool = False  # the smaller test-suite variant was run
 

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 
-from isocull.cull import CullingSolver, exhaustive
-from isocull.indices import condition_number, extreme_singular_values, gii, inverse_condition
+from isocull.search.culling import CullingSolver, exhaustive
+from isocull.engine.indices import condition_number, extreme_singular_values, gii, inverse_condition
 from isocull.robots import PlanarElbow
-from isocull.study import Problem, load_study
+from isocull.study.problem import Problem, load_study
 
 from isocull.reproduce.core import Reproduction, study_path
 

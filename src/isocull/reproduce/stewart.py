@@ -19,10 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from isocull.cull import cull
+from isocull.search.culling import cull
 from isocull.reproduce.core import Reproduction, study_path, value_of
 from isocull.result import Result
-from isocull.study import Problem, parse_study
+from isocull.study.problem import Problem, parse_study
 
 THESIS = {"l1": 16.5, "l6": 10.0, "l7": 10.0, "L": 0.7, "eta1": 118.0}  # Table 5.5 (η in degrees)
 THESIS_GII = 0.281
@@ -222,7 +222,7 @@ def _table_5_5(quick: bool = False) -> Reproduction:
     rep.notes += [
         "Workspace (Table 5.6): x ∈ [0, 5] (the jk-plane symmetry), y, z − 25 ∈ [−5, 5] step 0.625 cm; the platform's k "
         "axis in a 30° cone (App. B, N = 7: 168 samples) combined with a roll of ±30° every 5° (13), as tilt-and-torsion "
-        "angles (isocull.orientation). S_T = Diag(1, 1, 1, 12, 12, 12): a torque/force scale factor of 12 cm (4.7).",
+        "angles (isocull.model.orientation). S_T = Diag(1, 1, 1, 12, 12, 12): a torque/force scale factor of 12 cm (4.7).",
         "'Arbitrary' first candidate: the middle of every axis (5.3). Our engine evaluates a design's second pose only "
         "if the first did not cull it and stops a candidate's workspace search once it is beaten (§5.5's proposal, "
         "boundary poses first), so per-loop counts are not the thesis's; the totals are compared instead.",

@@ -13,7 +13,7 @@ A matrix kernel is a Numba ``@njit`` function::
 ``parameter_extra`` if the robot declares them (plus, after those, any scaling design variables,
 which the kernel ignores; read only: a design sweep keeps the values that did not change from one
 design to the next in it). ``parameter_extra`` maps each name to an expression of the parameters
-(and of the names before it; :mod:`isocull.expressions`), which the design decoder evaluates once
+(and of the names before it; :mod:`isocull.model.expressions`), which the design decoder evaluates once
 per design, as it does a study's derived parameters: work the kernel would otherwise repeat at
 every pose (the Stewart platform's cos and sin of its angles η₁, η₂). ``x`` the pose laid out as
 ``pose``, followed by the columns named in ``pose_extra`` if the robot declares them:
@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from isocull.errors import StudyError
-from isocull.expressions import evaluate
+from isocull.model.expressions import evaluate
 
 __all__ = ["MatrixSpec", "Robot", "RobotBase", "cos_sin"]
 

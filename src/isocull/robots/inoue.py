@@ -54,7 +54,7 @@ linkage's own +i axis in its plane, so the mirror image about the jk plane maps 
 π − q permuted q1↔q2, q3↔q6, q4↔q5 (the pairing of (7.2)); J's rows change sign with it.
 
 Pose: (x, y, z) the platform origin in the base frame, (tip, sweep, roll) its orientation
-(:mod:`isocull.orientation`, App. B). Lengths in cm, angles in radians. A pose is
+(:mod:`isocull.model.orientation`, App. B). Lengths in cm, angles in radians. A pose is
 unreachable when a vertex is outside an arm's annulus [|l2 − l3|, l2 + l3] (the kernel
 returns the largest gap, in cm: a lower bound of how far that vertex, hence the platform,
 must move) or, with ``ujoint_max`` finite (default: no limit), when the angle between a
@@ -73,7 +73,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from isocull.orientation import rotation, rotation_columns_xy
+from isocull.model.orientation import rotation, rotation_columns_xy
 from isocull.robots.base import MatrixSpec, RobotBase, cos_sin
 from isocull.robots.five_bar import arm_angle_gradient as _arm
 

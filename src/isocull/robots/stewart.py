@@ -37,7 +37,7 @@ auxiliary design variable L (``isocull/studies/table-5.5.toml``); chapter 7's (l
 η1, η2) are the robot's own parameters.
 
 Pose: (x, y, z) the platform origin in the base frame, (tip, sweep, roll) its orientation
-(:mod:`isocull.orientation`, App. B). Lengths in cm, angles in radians. The prismatic limits
+(:mod:`isocull.model.orientation`, App. B). Lengths in cm, angles in radians. The prismatic limits
 ``q_min`` ≤ q_i ≤ ``q_max`` (default: none; §7.2 uses 9 ≤ q ≤ 18) make a pose unreachable;
 the kernel then returns the largest leg-length violation (cm), a lower bound of the distance
 a pure translation must move the platform to reach.
@@ -53,7 +53,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from isocull.orientation import rotation, rotation_columns_xy
+from isocull.model.orientation import rotation, rotation_columns_xy
 from isocull.robots.base import MatrixSpec, RobotBase, cos_sin
 
 __all__ = ["Stewart", "stewart_geometry", "stewart_jacobian", "stewart_legs"]
@@ -103,7 +103,7 @@ def _jacobian(p, x, out):
     Straight-line code, one :func:`_leg` per leg (the loop over legs with its per-leg branches
     cost 20 % more); cos and sin of η1 and η2 are the robot's ``parameter_extra`` (p[11:15]),
     computed once per design by the design decoder instead of at every pose (in a sweep over η,
-    once per value of η: :attr:`isocull.designspace.DesignSpace.tail_table`); the arithmetic is
+    once per value of η: :attr:`isocull.model.designspace.DesignSpace.tail_table`); the arithmetic is
     that of :func:`stewart_geometry`'s points, operation for operation. ``_leg`` is
     a compiled function that LLVM inlines, not one inlined by Numba: 0.4 s less to compile, and
     Table 5.5's certified sweep and workspace search 3 % faster (2026-12-18, docs/benchmarks.md). The leg

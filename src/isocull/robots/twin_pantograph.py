@@ -41,7 +41,7 @@ Geometry readings (Figs 7.2, A.12, A.13 are missing; docs/reproduction-notes.md,
 Pose: (x, y, z) the pen centre q6 in the base frame; (tip, sweep, roll) its orientation. The
 pen axis is the end-effector's j axis (S_T (7.3) gives τ_j = 0.5, the roll torque; Tables 7.1
 and 7.5 sample "i,k" by solid angle and roll "j"), so App. B's tilt-and-torsion rotation
-C_B (:func:`isocull.orientation.rotation`, whose k axis traces the cone) is carried onto the
+C_B (:func:`isocull.model.orientation.rotation`, whose k axis traces the cone) is carried onto the
 j axis by P = Rx(−π/2) (P k = j, P i = i):
 
     C6 = P · C_B(tip, sweep, roll) · Pᵀ,    j6 = (sin tip cos sweep, cos tip, −sin tip sin sweep).
@@ -91,7 +91,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from isocull.orientation import rotation, rotation_columns_xy
+from isocull.model.orientation import rotation, rotation_columns_xy
 from isocull.robots.base import MatrixSpec, RobotBase
 from isocull.robots.five_bar import arm_angle_gradient as _arm
 from isocull.robots.five_bar_3dof import FiveBar3, direct_kinematics_3dof, inverse_kinematics_3dof

@@ -182,7 +182,7 @@ def evaluate_workspace(problem, design: int, max_poses: int = MAX_POSES,
     """
     import numba
 
-    from isocull.kernels import I_CERT, I_INDEX, INDEX_GII
+    from isocull.engine.kernels import I_CERT, I_INDEX, INDEX_GII
 
     P = problem.ctx[5]
     M, k, idx = P.shape[0], 1, np.arange(P.shape[0])
@@ -407,7 +407,7 @@ def _axis_text(name: str, a, n: int) -> str:
 
 
 def _study_rows(study, problem) -> list[tuple[str, str]]:
-    from isocull.workspace import Workspace
+    from isocull.model.workspace import Workspace
 
     rob, spec, sc, ds = problem.robot, problem.robot.spec(study.matrix), study.scaling, study.design
     sizes = {a.name: len(a) for a in problem.design.axes}
@@ -451,8 +451,8 @@ def _loops_html(res: Result) -> str:
 
 def _load(p: Path, study: str | Path | None, log: Callable[[str], Any] | None):
     """(result, problem or None, the study file or None) of a RESULT.json or a STUDY.toml (run here)."""
-    from isocull.cull import solve
-    from isocull.study import Problem, load_study
+    from isocull.search.culling import solve
+    from isocull.study.problem import Problem, load_study
 
     if p.suffix.lower() != ".json":
         problem = Problem.from_study(load_study(p))
@@ -573,9 +573,9 @@ def _secs(s: dict[str, Any]) -> str:
 
 def reproduction_page(rep) -> str:
     """The page of a :class:`~isocull.reproduce.Reproduction`: thesis vs ours with the match status, numbered
-    explanations, notes and its figures (:func:`isocull.plots.reproduction_figures`), inline; its summary
+    explanations, notes and its figures (:func:`isocull.viz.plots.reproduction_figures`), inline; its summary
     sits in a ``<meta name="isocull-summary">`` for the index."""
-    from isocull.plots import reproduction_figures
+    from isocull.viz.plots import reproduction_figures
 
     s, rows = _summary(rep), []
     for r in rep.rows:

@@ -1,4 +1,4 @@
-"""Benchmark of the ray backend (:mod:`isocull.distributed`): wall time, messages, a speed-up model.
+"""Benchmark of the ray backend (:mod:`isocull.search.ray`): wall time, messages, a speed-up model.
 
 K actors on this machine, each running ``threads`` Numba threads, stand for K machines of
 ``threads`` cores. Every run must return the local engine's result. From the runs' per-round
@@ -24,9 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from isocull.cull import CullingSolver
-from isocull.distributed import STATS, RaySolver, _ray, actor_pool
-from isocull.study import Problem
+from isocull.search.culling import CullingSolver
+from isocull.search.ray import STATS, RaySolver, _ray, actor_pool
+from isocull.study.problem import Problem
 
 __all__ = ["bench_ray"]
 
@@ -61,7 +61,7 @@ def bench_ray(study: str = "rr-mass-fine", workers: tuple[int, ...] = (1, 2), th
         ``model`` (its terms, ``predicted`` per K for separate machines, ``check`` here).
     """
     from isocull.reproduce import study_path
-    from isocull.study import load_study
+    from isocull.study.problem import load_study
 
     ray = _ray()
     problem = Problem.from_study(load_study(study_path(study)))

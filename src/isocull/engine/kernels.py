@@ -1,8 +1,8 @@
 """The compiled engine: one fused (design, pose) → (σ_min, σ_max) evaluation and the loops over it.
 
 The unit of work is a pair: decode the design integer into its parameter vector,
-evaluate the robot's matrix kernel at the pose, scale it (:mod:`isocull.scaling`)
-and take the extreme singular values (:mod:`isocull._svd`). Three loops use it, with no
+evaluate the robot's matrix kernel at the pose, scale it (:mod:`isocull.model.scaling`)
+and take the extreme singular values (:mod:`isocull.engine.svd`). Three loops use it, with no
 Python work per pair and no (N, m, n) arrays:
 
 * :meth:`Kernels.ws_search` / :meth:`Kernels.ws_range` — one design, all poses (5.4)/(5.16),
@@ -20,9 +20,9 @@ slices and their records are combined in a fixed order, so results do not depend
 thread count or on timing. The workspace search and the exhaustive search share one compiled
 loop over poses (:func:`_ws_scan`), so every pair of both is evaluated by the same code. The
 task functions are compiled once per machine and design-matrix shape (Numba's on-disk cache,
-stamped with the engine's sources: :mod:`isocull._cache`) with a pipeline that removes the
+stamped with the engine's sources: :mod:`isocull._numba.cache`) with a pipeline that removes the
 reference counting of inlined helpers and makes the shape a compile-time constant
-(:mod:`isocull._pipeline`: a task's first argument is a :class:`~isocull._pipeline.Shape`), so a
+(:mod:`isocull._numba.pipeline`: a task's first argument is a :class:`~isocull._numba.pipeline.Shape`), so a
 task holds only its shape's code — the 2 × 2 closed form, or the 6 × 6 certificates, not both;
 a diagonal normalization, or a full task matrix T(x), not both (``Shape.general``) — and every loop
 over the matrix has constant bounds; tasks not yet on disk are compiled side by side in child
@@ -70,12 +70,14 @@ from numba.core import cgutils
 from numba.core.caching import FunctionCache
 from numba.extending import intrinsic
 
-from isocull import _cache, _svd
-from isocull._pipeline import EnginePipeline, Shape, ShapeType
-from isocull._svd import (CERT_MARGIN, MAX_DIM, extreme_sv_of, gram_diag_into, gram_into, gram_offdiag_into, rayleigh_lower,
+from isocull._numba import cache as _cache
+
+from isocull.engine import svd as _svd
+from isocull._numba.pipeline import EnginePipeline, Shape, ShapeType
+from isocull.engine.svd import (CERT_MARGIN, MAX_DIM, extreme_sv_of, gram_diag_into, gram_into, gram_offdiag_into, rayleigh_lower,
                           shifted_pd, shifted_pd_both)
-from isocull.expressions import STACK, run_program
-from isocull.orientation import rotation_into
+from isocull.model.expressions import STACK, run_program
+from isocull.model.orientation import rotation_into
 
 __all__ = ["INDEX_GII", "INDEX_INERTIA", "INDEX_INVCOND", "KERNEL_SIGNATURE", "Kernels", "WS_START", "build_kernels",
            "tasks_needed"]
@@ -197,9 +199,9 @@ def decode_next(dig, low, tail, tab, tslots, slots, offs, vals, template, sj_slo
 
     ``low`` is the first digit changed since p, sjv were last decoded (−1 before the first);
     ``tail`` the program from the derived values that read the last axis on, with every
-    constraint (:attr:`isocull.designspace.DesignSpace.tail_pc`; an empty array: no split), and
+    constraint (:attr:`isocull.model.designspace.DesignSpace.tail_pc`; an empty array: no split), and
     ``tab``, ``tslots`` the values of it that depend on the last axis alone, one row per value of
-    that axis (:attr:`~isocull.designspace.DesignSpace.tail_table`; ``tail`` is then the rest of it).
+    that axis (:attr:`~isocull.model.designspace.DesignSpace.tail_table`; ``tail`` is then the rest of it).
     When only the last digit changed, the other parameters in p are this design's already (p is
     read only by a robot kernel), so the last axis's value, its row of the table and ``tail`` give
     the same p, sjv and feasibility as the whole decode, in a third of the time (Table 5.5: 58 →
@@ -311,7 +313,7 @@ def scaled_matrix(mk, m, n, general, p, sjv, x, ip, fp, T, st, G, Gs, Tx):
 
     code 0: reachable with finite entries; 1: unreachable (distance > 0, or NaN); 2: a
     non-finite entry. Ĝ is G or Gs, valid for code 0. m, n and ``general`` are the task's
-    constants (:class:`~isocull._pipeline.Shape`): without ``general`` a scaled study's T is
+    constants (:class:`~isocull._numba.pipeline.Shape`): without ``general`` a scaled study's T is
     diagonal in the base frame (:func:`shape_of`), and only that path is compiled.
     """
     dist = mk(p, x, G)
@@ -381,7 +383,7 @@ def certify_pose(H, m, n, lo, hi, A, W, D1, D2):
     """True if pose's σ_min ≥ lo and σ_max ≤ hi are certain (workspace search, §5.5's extremes).
 
     A − (lo² + ε)I and (hi² − ε)I − A positive definite (two interleaved LDLᵀ factorizations,
-    :func:`isocull._svd.shifted_pd_both`), A the Gram matrix of Ĝ; a pose that passes cannot
+    :func:`isocull.engine.svd.shifted_pd_both`), A the Gram matrix of Ĝ; a pose that passes cannot
     move the running extremes (the exact path would find σ_min ≥ lo and σ_max ≤ hi, strict
     comparisons), so it needs no singular values.
     """
@@ -575,7 +577,7 @@ def _addresses(fn, sig) -> tuple[int, int, int]:
 
 
 def takes_general_svd(shape: Shape) -> bool:
-    """Whether a task of this shape can call the general SVD path (:func:`isocull._svd.extreme_sv_of`:
+    """Whether a task of this shape can call the general SVD path (:func:`isocull.engine.svd.extreme_sv_of`:
     not 2 × 2, which has its closed form everywhere, nor a single row or column)."""
     return not ((shape.m == 2 and shape.n == 2) or shape.m == 1 or shape.n == 1)
 
@@ -594,9 +596,9 @@ def kernel_ref(matrix_kernel, shape: Shape) -> tuple[int, ...]:
 
 @njit(cache=True, error_model="numpy", nogil=True, pipeline_class=EnginePipeline)
 def _sv_task(sh, G, m, n, A, diag, off):
-    """:func:`isocull._svd.sv_general` of the leading sh.m × sh.n block of G, compiled per shape (m and n
+    """:func:`isocull.engine.svd.sv_general` of the leading sh.m × sh.n block of G, compiled per shape (m and n
     are the shape's constants, its loops unrolled; the arguments m, n are the calling convention of
-    :func:`isocull._svd.extreme_sv_of`). The tasks call it through a pointer (:func:`svd_at`); the same
+    :func:`isocull.engine.svd.extreme_sv_of`). The tasks call it through a pointer (:func:`svd_at`); the same
     operations as the generic copy, so the same values."""
     return _svd.sv_gram(G, sh.m, sh.n, A, diag, off)
 
@@ -889,7 +891,7 @@ _POOL_LOCK = threading.Lock()
 
 def shape_of(ctx: tuple) -> Shape:
     """The design matrix's shape of a problem's ctx (its iparams), and whether its T is general (not diagonal
-    in the base frame: :class:`~isocull._pipeline.Shape`)."""
+    in the base frame: :class:`~isocull._numba.pipeline.Shape`)."""
     ip = ctx[10]
     general = ip[I_SCALED] != 0 and not (ip[I_DIAG] != 0 and ip[I_FRAME] == FRAME_BASE)
     return Shape(int(ip[I_M]), int(ip[I_N]), bool(general))
@@ -903,7 +905,7 @@ def _compiled(name: str, ctx: tuple):
     """The compiled task ``name`` for ctx's matrix shape and array types (loaded from the disk cache when it can be).
 
     A callable taking the task's arguments after the shape. The cache is stamped with the engine's source
-    files (:func:`isocull._cache.engine_sources`), so an edit to any module the tasks compile in (``_svd``,
+    files (:func:`isocull._numba.cache.engine_sources`), so an edit to any module the tasks compile in (``_svd``,
     ``expressions``, …) recompiles them.
     """
     sh = shape_of(ctx)
@@ -976,7 +978,7 @@ def _big(shape: Shape) -> bool:
 _F1 = types.float64[::1]
 _F2 = types.float64[:, ::1]
 _I1 = types.int64[::1]
-#: typeof(:attr:`isocull.study.Problem.ctx`), the same for every study (tests/test_cache.py): a task's
+#: typeof(:attr:`isocull.study.problem.Problem.ctx`), the same for every study (tests/test_cache.py): a task's
 #: signature is known once the study's matrix shape is (its robot class says), so compiling can start
 #: before the problem is built.
 CTX_TYPE = types.Tuple((_I1, _I1, _I1, _F1, _F1, _F2, _I1, _F1, _F2, _F1, _I1, _F1, _I1, _F1, _I1, _F2, _I1))
@@ -985,7 +987,7 @@ _F8 = types.float64
 
 def _shared(shape: Shape, ct) -> list[tuple[str, tuple]]:
     """The compiled helpers that the shape's tasks link (all but alive_chunk): the closed form its
-    :func:`isocull._svd.extreme_sv_of` keeps, and the scratch arrays. One child compiles them first, into
+    :func:`isocull.engine.svd.extreme_sv_of` keeps, and the scratch arrays. One child compiles them first, into
     the disk cache, and says so; this process waits for that before its own tasks that need them instead
     of compiling them a second time. (The general SVD path is not linked but called through pointers,
     :func:`svd_at`: it is a unit of the plan like a task, ``svd_general``, needed only to run.)"""
@@ -996,7 +998,7 @@ def _shared(shape: Shape, ct) -> list[tuple[str, tuple]]:
 
 _NEEDS_SHARED = frozenset({"sweep_chunk", "ws_piece", "exhaustive_chunk"})
 _CHILD_CODE = ("import pickle, sys\n"
-               "from isocull import kernels\n"
+               "from isocull.engine import kernels\n"
                "shared, tasks = pickle.loads(bytes.fromhex(sys.argv[1]))\n"
                "for name, sig in shared:\n"
                "    kernels._SHARED_FUNCS[name].compile(sig)\n"
@@ -1155,7 +1157,7 @@ def _abandon_started() -> None:
 def begin_compile(names: tuple[str, ...], shape: tuple[int, int] | tuple[int, int, bool]) -> None:
     """Start compiling the tasks ``names`` for an m × n design matrix that the disk cache lacks, in child
     processes, before the problem is built (the CLI calls this once it has read the study and its robot's
-    matrix shape; a third entry True: a general task matrix, :class:`~isocull._pipeline.Shape`):
+    matrix shape; a third entry True: a general task matrix, :class:`~isocull._numba.pipeline.Shape`):
     :func:`precompile` then does this process's share and waits (and compiles for itself if the problem's
     shape turns out to be another)."""
     global _STARTED
@@ -1171,7 +1173,7 @@ def precompile(names: tuple[str, ...], ctx: tuple) -> None:
     machine compiles three or four tasks one after the other (≈ 35–45 s). When two or more are
     missing from the cache and there is more than one CPU, they are shared out (:func:`_plan`)
     between this process and child processes (``python -c``, same
-    interpreter and environment, so the same stamped cache entries: :mod:`isocull._cache`),
+    interpreter and environment, so the same stamped cache entries: :mod:`isocull._numba.cache`),
     which compile theirs into the cache; this process then loads those from it. The first child
     compiles the small helpers that all but one task link (:func:`_shared`) before its tasks, and this
     process waits for them rather than compiling them again; the general SVD path (:func:`_sv_task`,
@@ -1279,7 +1281,7 @@ class Kernels:
         after the first block that proves the design no better than the incumbent (ŝ, inc):
         §5.5's truncated search. The extremes are still broken by the smallest pose index, as a
         search in index order would; they are minima of total orders ((v0, far, pose) and
-        (−v1, pose)), so searches of disjoint ranges combine exactly (:mod:`isocull.distributed`
+        (−v1, pose)), so searches of disjoint ranges combine exactly (:mod:`isocull.search.ray`
         splits a search by pose ranges). Blocks are evaluated in rounds (:data:`_ROUND_BLOCKS`)
         on threads; a round's blocks after the stopping one are computed but neither counted
         nor used, so results and evaluation counts do not depend on the thread count.
@@ -1371,7 +1373,7 @@ def stamp_kernel(matrix_kernel) -> None:
 
 
 def _stamp_callees() -> None:
-    """Stamp this module's compiled helpers with the engine's sources (see :mod:`isocull._cache`).
+    """Stamp this module's compiled helpers with the engine's sources (see :mod:`isocull._numba.cache`).
 
     Numba would otherwise key their cache on this file alone, and a helper that inlines code
     from ``_svd`` or ``expressions`` could be loaded stale after an edit there.

@@ -1,6 +1,6 @@
 """σ_min, σ_max of a batch of 6×6 matrices, :data:`LANES` matrices at a time in SIMD lanes.
 
-The algorithm is that of :func:`isocull._svd.sv_general`, run on a group of :data:`LANES`
+The algorithm is that of :func:`isocull.engine.svd.sv_general`, run on a group of :data:`LANES`
 matrices at once: the Gram matrix GᵀG scaled to trace 1, Householder reduction to
 tridiagonal form, and Laguerre iterations for its extreme eigenvalues on the characteristic
 polynomial's three-term recurrence, started outside the spectrum (monotone convergence for a
@@ -19,7 +19,7 @@ many steps as its slowest lane: about 5 for random matrices, 20–40 when an ext
 value is repeated (Laguerre converges linearly to a multiple root; the scalar kernel too). A
 stopped lane keeps its value, so a matrix's result does not depend on its lane or neighbours.
 
-Accuracy: as documented for the scalar kernel (:mod:`isocull._svd`): relative 1e-12 or better
+Accuracy: as documented for the scalar kernel (:mod:`isocull.engine.svd`): relative 1e-12 or better
 for σ_max; σ_min from the Gram matrix has an absolute error of about n·ε·σ_max²/σ_min, i.e.
 |σ_min² − σ_min,exact²| ≲ n·ε·σ_max² (also for the near-isotropic case above).
 
@@ -27,8 +27,8 @@ Magnitudes: a matrix outside the safe range ‖G‖_F ∈ (1e-60, 1e60), where t
 matrix could under- or overflow, is divided by 2^e (e: the exponent of its largest |entry|;
 exact) and its group evaluated again; its σ's are multiplied back, so results scale exactly
 with powers of 2. Zero matrices and lanes not converged after :data:`MAX_STEPS` steps are
-recomputed by the scalar :func:`isocull._svd.extreme_sv`. A matrix with a NaN or inf entry
-gives (0, inf), the rule of :func:`isocull._svd.batch_extreme_sv`.
+recomputed by the scalar :func:`isocull.engine.svd.extreme_sv`. A matrix with a NaN or inf entry
+gives (0, inf), the rule of :func:`isocull.engine.svd.batch_extreme_sv`.
 """
 
 from __future__ import annotations
@@ -39,8 +39,8 @@ from pathlib import Path
 import numpy as np
 from numba import njit, prange
 
-from isocull import _cache
-from isocull._svd import MAX_DIM, extreme_sv, recurrence_step
+from isocull._numba import cache as _cache
+from isocull.engine.svd import MAX_DIM, extreme_sv, recurrence_step
 
 __all__ = ["LANES", "MAX_STEPS", "batch_extreme_sv6"]
 
@@ -100,7 +100,7 @@ def _gram_row(ws, l, i):
 def _householder(ws, l, j):
     """Householder step j of A (annihilate column j below the subdiagonal), lane l.
 
-    As :func:`isocull._svd._tridiagonalize`, on the packed lower triangle; a tail below
+    As :func:`isocull.engine.svd._tridiagonalize`, on the packed lower triangle; a tail below
     1e-200 is left alone (β = 0: a select, not a branch). Stores off[j]² and |off[j]|.
     """
     t2 = 0.0
@@ -194,7 +194,7 @@ def _prepare(ws):
 def _laguerre_step(ws):
     """One Laguerre step of both iterates of every lane; a stopped iterate keeps its value.
 
-    As :func:`isocull._svd._laguerre_both`: p, p′, p″ from the three-term recurrence. An
+    As :func:`isocull.engine.svd._laguerre_both`: p, p′, p″ from the three-term recurrence. An
     iterate stops when Σ 1/(x − λᵢ) has the wrong sign, when the step would not move it
     towards the root (rounding has put it on or past the root), or after a step below
     1e-15·x + 1e-17 (cubic convergence: the error left is far below the last step).
@@ -292,7 +292,7 @@ def batch_extreme_sv6(Gs, out_min, out_max):
     A matrix outside the safe range ‖G‖_F ∈ (1e-60, 1e60) is evaluated as 2^−e·G (e: the
     exponent of its largest |entry|); a NaN or inf entry gives (0, inf); a zero matrix, and
     a lane not converged after :data:`MAX_STEPS` Laguerre steps, go to the scalar
-    :func:`isocull._svd.extreme_sv`.
+    :func:`isocull.engine.svd.extreme_sv`.
     """
     B = Gs.shape[0]
     if Gs.shape[1] != K or Gs.shape[2] != K:
@@ -353,4 +353,4 @@ def batch_extreme_sv6(Gs, out_min, out_max):
 
 
 # the scalar path compiles _svd's extreme_sv into this loop: stamp its cache with both files
-_cache.enable(batch_extreme_sv6, [Path(__file__).resolve(), Path(__file__).resolve().with_name("_svd.py")])
+_cache.enable(batch_extreme_sv6, [Path(__file__).resolve(), Path(__file__).resolve().with_name("svd.py")])

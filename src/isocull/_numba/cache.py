@@ -42,9 +42,10 @@ def digest(paths: Iterable[str | Path]) -> str:
     return h.hexdigest()
 
 
-_ROOT = Path(__file__).resolve().parent
+_ROOT = Path(__file__).resolve().parent.parent
 # the modules whose code is compiled into the engine loops (everything they call)
-ENGINE_MODULES = ("kernels.py", "_svd.py", "expressions.py", "orientation.py", "_cache.py", "_pipeline.py")
+ENGINE_MODULES = ("engine/kernels.py", "engine/svd.py", "model/expressions.py", "model/orientation.py", "_numba/cache.py",
+                  "_numba/pipeline.py")
 
 
 def engine_sources() -> list[Path]:

@@ -1,7 +1,7 @@
 """Command line for the haptic pen (chapters 6 and 8): ``isocull device …`` and ``isocull haptics …``.
 
-Registered by :mod:`isocull.cli`; each command imports its module lazily (MuJoCo and the
-controller compile only when used). Exit codes as in :mod:`isocull.cli`: 0 success, 1 a check
+Registered by :mod:`isocull.cli.main`; each command imports its module lazily (MuJoCo and the
+controller compile only when used). Exit codes as in :mod:`isocull.cli.main`: 0 success, 1 a check
 that fails (an unstable contact run, a datasheet row that neither matches nor is explained),
 2 bad input.
 """

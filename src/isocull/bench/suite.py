@@ -18,10 +18,10 @@ from typing import Any
 import numba
 import numpy as np
 
-from isocull._svd import batch_extreme_sv, batch_extreme_sv_scalar
-from isocull.cull import CullingSolver
+from isocull.engine.svd import batch_extreme_sv, batch_extreme_sv_scalar
+from isocull.search.culling import CullingSolver
 from isocull.reproduce import study_path
-from isocull.study import Problem, Study, load_study
+from isocull.study.problem import Problem, Study, load_study
 
 __all__ = ["bench_engine", "bench_kernels", "bench_studies", "run_bench"]
 
@@ -43,7 +43,7 @@ def bench_kernels(repeats: int = 30, scale: float = 1.0) -> list[dict[str, Any]]
     The shared 2-core machines here lose their second core to other tenants for seconds at
     a time, so the all-core rate is the best of many runs spread over several seconds, and
     the one-core rate (numpy's batched SVD is single-threaded) is reported beside it. For 6 × 6
-    the batch kernel is the SIMD-lane one (:mod:`isocull._svd_lanes`); ``scalar_*`` is the
+    the batch kernel is the SIMD-lane one (:mod:`isocull.engine.svd_lanes`); ``scalar_*`` is the
     one-matrix-at-a-time kernel the culling engine evaluates each pair with, in the same run.
     """
     rng = np.random.default_rng(0)
@@ -137,7 +137,7 @@ def bench_engine(repeats: int = 3, designs: int | None = None) -> dict[str, Any]
     import math
 
     from isocull.reproduce.five_bar import _five_bar_52
-    from isocull.study import parse_study
+    from isocull.study.problem import parse_study
 
     problem = Problem.from_study(parse_study(_five_bar_52(10.4, 1.0, -1.0)))
     k, ctx = problem.kernels, problem.ctx
@@ -369,7 +369,7 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
 
 
 def _bench_distributed(quick: bool) -> dict[str, Any]:
-    """The ray backend's speed-up, messages and model (:func:`isocull.distributed.bench_ray`; issue 13),
+    """The ray backend's speed-up, messages and model (:func:`isocull.search.ray.bench_ray`; issue 13),
     skipped in ``--quick`` and without the ``ray`` extra."""
     if quick:
         return {"skipped": "--quick"}
@@ -377,6 +377,6 @@ def _bench_distributed(quick: bool) -> dict[str, Any]:
         import ray  # noqa: F401
     except ImportError:
         return {"skipped": "ray is not installed: pip install 'isocull[ray]'"}
-    from isocull.distributed import bench_ray
+    from isocull.search.ray import bench_ray
 
     return bench_ray()

@@ -318,13 +318,13 @@ def _fig_5_8(rep, d: Path) -> list[Path]:
 
 
 def _figures_devices() -> dict:
-    from isocull.plots_devices import FIGURES
+    from isocull.viz.devices import FIGURES
 
     return FIGURES
 
 
 def _figures_pen() -> dict:
-    from isocull.plots_pen import FIGURES
+    from isocull.viz.pen import FIGURES
 
     return FIGURES
 

@@ -18,14 +18,14 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from isocull.designspace import Axis, DesignSpace
+from isocull.model.designspace import Axis, DesignSpace
 from isocull.errors import ShapeError, StudyError
-from isocull.expressions import names_read
-from isocull.kernels import (FRAME_BASE, FRAME_PLANAR, FRAME_SPATIAL, INDEX_GII, INDEX_INERTIA, INDEX_INVCOND, Kernels,
+from isocull.model.expressions import names_read
+from isocull.engine.kernels import (FRAME_BASE, FRAME_PLANAR, FRAME_SPATIAL, INDEX_GII, INDEX_INERTIA, INDEX_INVCOND, Kernels,
                              build_kernels)
 from isocull.robots import get_robot, is_file_robot
-from isocull.scaling import Convention, task_matrix, task_scaling
-from isocull.workspace import Workspace, choose_tip_samples, rotational_sample_target, solid_angle_samples
+from isocull.model.scaling import Convention, task_matrix, task_scaling
+from isocull.model.workspace import Workspace, choose_tip_samples, rotational_sample_target, solid_angle_samples
 
 __all__ = ["Problem", "Study", "StudyValidationError", "load_study", "parse_study"]
 
@@ -109,7 +109,7 @@ class ScalingSpec(_Model):
     """S'_T (``task``), S'_R (``task_rotation_deg`` or ``task_rotation``) and S_J (``joint``)."""
 
     convention: Literal["parallel", "mass", "serial", "velocity"] | None = None
-    task: list[float] | str | None = None  # or a preset name of isocull.haptics.hand, e.g. "hand-force"
+    task: list[float] | str | None = None  # or a preset name of isocull.model.hand, e.g. "hand-force"
     task_rotation_deg: float = 0.0
     task_rotation: list[list[float]] | None = None
     task_frame: Literal["base", "end-effector"] = "base"
@@ -254,7 +254,7 @@ def load_study(path: str | Path) -> Study:
 def _check_kernel(study: Study, spec, design: DesignSpace, workspace: Workspace, initial: int, poses: int = 16) -> None:
     """Run the matrix kernel on the first candidate at a few poses: it must return a number ≥ 0
     (or inf), must not raise, and must write nothing outside its declared rows × cols."""
-    from isocull._svd import MAX_DIM
+    from isocull.engine.svd import MAX_DIM
 
     p = design.template.copy()
     for a, i in zip(design.axes, design.unravel(initial)):
@@ -409,7 +409,7 @@ class Problem:
 
         # scaling
         if isinstance(sc.task, str):
-            from isocull.haptics.hand import task_preset
+            from isocull.model.hand import task_preset
 
             task = task_preset(sc.task)
             if len(task) != task_dim:

@@ -35,9 +35,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from isocull.errors import CheckpointError
-from isocull.kernels import precompile, tasks_needed
+from isocull.engine.kernels import precompile, tasks_needed
 from isocull.result import LoopRow, Result, Status
-from isocull.study import Problem, Study
+from isocull.study.problem import Problem, Study
 
 __all__ = ["CullingSolver", "Progress", "cull", "exhaustive", "solve"]
 
@@ -60,7 +60,7 @@ Callback = Callable[[Progress], bool | None]
 
 
 def _compile_time(problem: Problem) -> float:
-    """Compile (or load) the culling tasks (:func:`isocull.kernels.precompile`: those not cached yet in
+    """Compile (or load) the culling tasks (:func:`isocull.engine.kernels.precompile`: those not cached yet in
     parallel processes) and trigger each with a tiny call; return the seconds it took (≈ 0 if cached)."""
     k = problem.kernels
     t0 = time.perf_counter()
@@ -196,7 +196,7 @@ class CullingSolver:
     is a :class:`SolverState` plus three arrays over design indices (σ_min upper bounds,
     σ_max lower bounds, alive flags). The state transitions (:meth:`_choose_first`,
     :meth:`_searched`, :meth:`_swept`, :meth:`_close_loop`) are apart from the kernel calls, so
-    :class:`isocull.distributed.RaySolver` runs the same ones over sharded arrays.
+    :class:`isocull.search.ray.RaySolver` runs the same ones over sharded arrays.
 
     Args:
         problem: from :meth:`Problem.from_study`.
@@ -519,11 +519,11 @@ def cull(study: Study | Problem, *, callback: Callback | None = None, checkpoint
     """Front door: certified optimum of a study by the culling algorithm.
 
     ``backend="ray"`` shards the designs over ``workers`` Ray actors on the cluster at ``address``
-    (:func:`isocull.distributed.cull_problem`; ``checkpoint`` is then a directory); same result.
+    (:func:`isocull.search.ray.cull_problem`; ``checkpoint`` is then a directory); same result.
     """
     problem = study if isinstance(study, Problem) else Problem.from_study(study)
     if backend != "local" or address is not None or workers is not None:
-        from isocull.distributed import cull_problem
+        from isocull.search.ray import cull_problem
 
         return cull_problem(problem, backend, address, workers, callback, checkpoint, checkpoint_interval)
     return CullingSolver(problem, checkpoint=checkpoint, checkpoint_interval=checkpoint_interval, callback=callback).run()

@@ -2,8 +2,8 @@
 
 The design index space [0, N) is split into K contiguous shards (:func:`shard_layout`), each
 held by one Ray actor with that shard's culling state: the σ_min upper bounds, σ_max lower
-bounds and alive flags that :class:`~isocull.cull.CullingSolver` keeps, restricted to the
-shard. The driver, :class:`RaySolver`, is a :class:`~isocull.cull.CullingSolver` whose three
+bounds and alive flags that :class:`~isocull.search.culling.CullingSolver` keeps, restricted to the
+shard. The driver, :class:`RaySolver`, is a :class:`~isocull.search.culling.CullingSolver` whose three
 steps send work to the actors; the state transitions between them (p₀ (5.3), the incumbent
 update (5.5)/(5.17), p_{i+1} (5.8)/(5.20), the stop test (5.10)/(5.22)) and the
 :class:`~isocull.result.Result` are the local solver's own methods. Per loop i:
@@ -22,7 +22,7 @@ included, for any number of actors. Messages are a few hundred bytes per actor a
 independent of N and M.
 
 Faults: after its sweep each actor writes its shard (``shard-A-B-loopC.npz``); the driver then
-commits ``driver.json`` (the :class:`~isocull.cull.SolverState`, the layout and C). A dead actor
+commits ``driver.json`` (the :class:`~isocull.search.culling.SolverState`, the layout and C). A dead actor
 is started again from its shard of the last commit and its call repeated (every call is
 deterministic given that state); a driver started on a directory holding a commit resumes from
 it, with any number of workers. On a multi-node cluster the directory must be shared.
@@ -46,12 +46,12 @@ from typing import Any
 
 import numpy as np
 
-from isocull.cull import Callback, CullingSolver, SolverState, _compile_time
+from isocull.search.culling import Callback, CullingSolver, SolverState, _compile_time
 from isocull.errors import CheckpointError, IsocullError, StudyError
-from isocull.kernels import WS_START, ratio_bound, worse
+from isocull.engine.kernels import WS_START, ratio_bound, worse
 from isocull.result import Result
 from isocull.robots import known_robots
-from isocull.study import Problem, Study
+from isocull.study.problem import Problem, Study
 
 __all__ = ["BACKENDS", "RaySolver", "STATS", "actor_pool", "add_backend_options", "bench_ray", "combine_extremes",
            "cull_problem", "shard_layout"]
@@ -479,7 +479,7 @@ def cull_problem(problem: Problem | Study, backend: str = "local", address: str 
         backend: ``"local"`` (:class:`CullingSolver`, checkpoint = a file) or ``"ray"``
             (:class:`RaySolver`, checkpoint = a directory).
         address, workers: the Ray cluster and the number of shards (ray only).
-        callback: receives :class:`~isocull.cull.Progress`; returning True stops the run.
+        callback: receives :class:`~isocull.search.culling.Progress`; returning True stops the run.
         checkpoint_interval: seconds between local checkpoints (ray commits every loop).
 
     Raises:
@@ -526,7 +526,7 @@ def add_backend_options(parser: argparse.ArgumentParser) -> None:
 
 
 def bench_ray(study: str = "rr-mass-fine", workers: tuple[int, ...] = (1, 2), **kw: Any) -> dict[str, Any]:
-    """Wall time, messages and a speed-up model of the ray backend (:func:`isocull.distributed_bench.bench_ray`)."""
-    from isocull.distributed_bench import bench_ray as bench
+    """Wall time, messages and a speed-up model of the ray backend (:func:`isocull.bench.ray.bench_ray`)."""
+    from isocull.bench.ray import bench_ray as bench
 
     return bench(study, workers, **kw)

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from isocull.errors import StudyError
-from isocull.expressions import CONSTANTS, FUNCTIONS, STACK, compile_program, names_read, run_program
+from isocull.model.expressions import CONSTANTS, FUNCTIONS, STACK, compile_program, names_read, run_program
 
 __all__ = ["Axis", "DesignSpace", "grid_values"]
 
@@ -77,7 +77,7 @@ def tail_split(derived: tuple[tuple[str, str], ...], last: str) -> tuple[list, l
     Consecutive designs of a sweep differ mostly in the last axis (it varies fastest), and the
     rest's values depend only on the other axes and the fixed parameters, so a sweep recomputes
     only the last axis's value, the tail and the constraints while the other digits stay
-    (:func:`isocull.kernels.decode_next`). The rest then the tail is an order the assignments may
+    (:func:`isocull.engine.kernels.decode_next`). The rest then the tail is an order the assignments may
     run in, as none of the rest reads a tail value. None when an assignment reads a derived value
     not assigned before it (itself or a later one): in the full program it reads the template's
     NaN, and reusing the last design's values would not.

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from isocull.designspace import grid_values
+from isocull.model.designspace import grid_values
 from isocull.errors import StudyError
 
 __all__ = [

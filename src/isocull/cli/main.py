@@ -44,7 +44,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--checkpoint", metavar="FILE", help="write the solver state here; resume from it if it exists")
     r.add_argument("--checkpoint-interval", type=float, default=30.0, metavar="S", help="seconds between checkpoints")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
-    from isocull.distributed import add_backend_options
+    from isocull.search.ray import add_backend_options
 
     add_backend_options(r)
     rr = sub.add_parser("report", help="write a self-contained HTML report of a study or of a `run --json` result")
@@ -75,7 +75,7 @@ def _parser() -> argparse.ArgumentParser:
     cf.add_argument("--B-f", dest="B_f", type=float, default=0.1, help="fine-stage damping (N·s/m; not in Table 9.1)")
     cf.add_argument("--small", type=float, default=5.0, help="small hand force (N)")
     cf.add_argument("--large", type=float, default=120.0, help="large hand force (N)")
-    from isocull.cli_haptics import add_parsers
+    from isocull.cli.haptics import add_parsers
 
     add_parsers(sub)
     return p
@@ -125,9 +125,9 @@ def _print_result(con: Console, res) -> None:
 
 def _begin_compile(study, tasks: tuple[str, ...]) -> None:
     """Start compiling what the disk cache lacks of ``tasks`` for the study's matrix shape, in child processes
-    while the problem is built (:func:`isocull.kernels.begin_compile`). The shape is read off the robot class
-    (cheap); if that fails nothing starts, and :meth:`isocull.study.Problem.from_study` reports the error."""
-    from isocull.kernels import begin_compile
+    while the problem is built (:func:`isocull.engine.kernels.begin_compile`). The shape is read off the robot class
+    (cheap); if that fails nothing starts, and :meth:`isocull.study.problem.Problem.from_study` reports the error."""
+    from isocull.engine.kernels import begin_compile
     from isocull.robots import get_robot
 
     try:
@@ -140,14 +140,14 @@ def _begin_compile(study, tasks: tuple[str, ...]) -> None:
 
 
 def _run(args, out: Console, err: Console) -> int:
-    from isocull.cull import CullingSolver, exhaustive
-    from isocull.study import Problem, load_study
+    from isocull.search.culling import CullingSolver, exhaustive
+    from isocull.study.problem import Problem, load_study
 
     study = load_study(args.study)
     if args.method:
         study = study.model_copy(update={"method": args.method})
     if study.method != "exhaustive" and args.backend == "local" and args.address is None and args.workers is None:
-        from isocull.kernels import tasks_needed
+        from isocull.engine.kernels import tasks_needed
 
         _begin_compile(study, tasks_needed(bool(study.design.constraints)))
     problem = Problem.from_study(study)
@@ -171,7 +171,7 @@ def _run(args, out: Console, err: Console) -> int:
             res = CullingSolver(problem, checkpoint=args.checkpoint, checkpoint_interval=args.checkpoint_interval,
                                 callback=cb).run()
         else:
-            from isocull.distributed import cull_problem
+            from isocull.search.ray import cull_problem
 
             res = cull_problem(problem, args.backend, args.address, args.workers, callback=cb,
                                checkpoint=args.checkpoint, checkpoint_interval=args.checkpoint_interval)
@@ -186,7 +186,7 @@ def _run(args, out: Console, err: Console) -> int:
 
 def _report(args, out: Console, err: Console) -> int:
     from isocull.errors import StudyError
-    from isocull.report import write_report
+    from isocull.viz.report import write_report
 
     if args.max_poses < 1:
         raise StudyError("--max-poses", args.max_poses, "must be ≥ 1")
@@ -229,12 +229,12 @@ def _reproduce(args, out: Console) -> int:
         Path(args.markdown).write_text(markdown(reps, cmd), encoding="utf-8")
     plots: list[str] = []
     if args.plots:
-        from isocull.plots import reproduction_figures
+        from isocull.viz.plots import reproduction_figures
 
         for rep in reps:
             plots += reproduction_figures(rep, args.plots)
     if args.html:
-        from isocull.report import write_reproduction_pages
+        from isocull.viz.report import write_reproduction_pages
 
         plots += write_reproduction_pages(reps, args.html)
     if args.json:
@@ -265,10 +265,10 @@ def _reproduce(args, out: Console) -> int:
 
 
 def _demo(args, out: Console) -> int:
-    from isocull.cull import cull, exhaustive
-    from isocull.kernels import precompile, tasks_needed
+    from isocull.search.culling import cull, exhaustive
+    from isocull.engine.kernels import precompile, tasks_needed
     from isocull.reproduce import study_path
-    from isocull.study import Problem, load_study
+    from isocull.study.problem import Problem, load_study
 
     t0 = time.perf_counter()
     study = load_study(study_path("table-4.1-row1"))
@@ -316,7 +316,7 @@ def _coarse_fine(args, out: Console) -> int:
         },
     }
     if args.plots:
-        from isocull.plots import coarse_fine_figures
+        from isocull.viz.plots import coarse_fine_figures
 
         report["plots"] = coarse_fine_figures(dev, sim, args.plots)
     ok = all(r["holds"] for r in limits) and mono["F_monotone"] and mono["Z_monotone"] and report["time_simulation"]["inside_travel"]
@@ -361,7 +361,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.cmd == "reproduce":
             return _reproduce(args, out)
         if args.cmd == "bench":
-            from isocull.bench import run_bench
+            from isocull.bench.suite import run_bench
 
             res = run_bench(quick=args.quick)
             if args.json:
@@ -374,7 +374,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.cmd == "coarse-fine":
             return _coarse_fine(args, out)
         if args.cmd in ("device", "haptics"):
-            from isocull.cli_haptics import dispatch
+            from isocull.cli.haptics import dispatch
 
             return dispatch(args)
         if args.cmd == "robots":
