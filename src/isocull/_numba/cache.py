@@ -24,7 +24,7 @@ from numba.core.caching import (
     UserWideCacheLocator,
 )
 
-__all__ = ["ENGINE_MODULES", "digest", "enable", "engine_sources", "robot_sources"]
+__all__ = ["ENGINE_MODULES", "digest", "enable", "engine_sources", "robot_sources", "stamp_kernel"]
 
 _DIGESTS: dict[object, str] = {}  # py_func → digest of the files its compiled code depends on
 _warned = False
@@ -90,3 +90,9 @@ def enable(dispatcher, sources: Iterable[str | Path]) -> None:
             warnings.warn(f"isocull: compiled code cannot be cached ({exc}); compiling in memory", RuntimeWarning,
                           stacklevel=3)
             _warned = True
+
+
+def stamp_kernel(matrix_kernel) -> None:
+    """Cache a robot kernel stamped with its own module file and the engine's and robots' sources (before its first use)."""
+    py_file = getattr(matrix_kernel.py_func.__code__, "co_filename", None)
+    enable(matrix_kernel, [*robot_sources(), *([py_file] if py_file else [])])

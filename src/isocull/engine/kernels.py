@@ -1366,12 +1366,6 @@ def build_kernels(matrix_kernel) -> Kernels:
     return Kernels(matrix_kernel)
 
 
-def stamp_kernel(matrix_kernel) -> None:
-    """Cache a robot kernel stamped with its own module file and the engine's and robots' sources (before its first use)."""
-    py_file = getattr(matrix_kernel.py_func.__code__, "co_filename", None)
-    _cache.enable(matrix_kernel, [*_cache.robot_sources(), *([py_file] if py_file else [])])
-
-
 def _stamp_callees() -> None:
     """Stamp this module's compiled helpers with the engine's sources (see :mod:`isocull._numba.cache`).
 

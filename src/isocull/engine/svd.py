@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-MAX_DIM = 8
+from isocull.robots.base import MAX_DIM  # noqa: E402  (the robot protocol's bound; re-exported here)
 
 _OPTS = dict(cache=True, nogil=True, error_model="numpy")
 

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from isocull.errors import ExpressionError, RobotNotFound, StudyError
 from isocull.model.expressions import translate
-from isocull.robots.base import MatrixSpec, Robot, RobotBase
+from isocull.robots.base import MAX_DIM, MatrixSpec, Robot, RobotBase
 from isocull.robots.five_bar import FiveBar
 from isocull.robots.five_bar_3dof import FiveBar3
 from isocull.robots.inoue import Inoue
@@ -69,7 +69,6 @@ _FILE_SPEC = re.compile(r"^(?P<path>.+\.py):(?P<cls>[A-Za-z_][A-Za-z0-9_]*)$")
 
 def validate_robot(cls: object, label: str) -> type:
     """``cls`` if it is a usable robot class; otherwise a :class:`StudyError` naming ``label``."""
-    from isocull.engine.svd import MAX_DIM
     from isocull.robots.base import MatrixSpec
 
     def bad(reason: str) -> StudyError:
@@ -121,7 +120,7 @@ def register(cls: type) -> type:
 
 
 def _stamp(cls: type) -> None:
-    from isocull.engine.kernels import stamp_kernel
+    from isocull._numba.cache import stamp_kernel
 
     for spec in cls.matrices.values():
         if not spec.kernel.overloads:  # not compiled yet: cache it stamped with the sources it depends on
