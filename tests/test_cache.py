@@ -36,42 +36,44 @@ def test_stamped_cache_hits_until_a_dependency_changes(tmp_path):
 
 def test_engine_stamp_covers_the_compiled_modules_and_not_the_rest():
     names = {p.name for p in _cache.engine_sources()}
-    assert {"kernels.py", "svd.py", "expressions.py", "orientation.py"} <= names
+    assert {"tasks.py", "pair.py", "svd.py", "expressions.py", "orientation.py", "rules.py"} <= names
     assert all(p.exists() for p in _cache.robot_sources())
-    assert "stewart.py" in {p.name for p in _cache.robot_sources()} and "cli.py" not in names
+    assert "stewart.py" in {p.name for p in _cache.robot_sources()} and "main.py" not in names
 
 
 def test_every_cached_engine_function_is_stamped_with_the_engine_sources():
-    """The engine's tasks inline code from _svd, expressions and orientation: each of its cached
+    """The engine's tasks inline code from svd, expressions and orientation: each of its cached
     dispatchers must carry the stamped cache (an edit to any engine file recompiles it), not Numba's
-    default one keyed on kernels.py alone."""
+    default one keyed on its own file alone."""
     from numba.core.caching import FunctionCache
     from numba.core.registry import CPUDispatcher
 
-    import isocull.engine.kernels as K
+    import isocull.engine.pair as P
+    import isocull.engine.tasks as K
 
-    cached = [o for o in vars(K).values() if isinstance(o, CPUDispatcher) and isinstance(o._cache, FunctionCache)]
-    assert {"_ws_piece", "_sweep_chunk", "_alive_chunk", "_exhaustive_chunk"} <= {o.py_func.__name__ for o in cached}
+    cached = [o for M in (K, P) for o in vars(M).values()
+              if isinstance(o, CPUDispatcher) and isinstance(o._cache, FunctionCache)]
+    assert {"ws_piece", "sweep_chunk", "alive_chunk", "exhaustive_chunk", "decode"} <= {o.py_func.__name__ for o in cached}
     want = _cache.digest(_cache.engine_sources())
     for o in cached:
         assert isinstance(o._cache, _cache._Cache), o.py_func.__name__
         assert _cache._DIGESTS[o.py_func] == want, o.py_func.__name__
 
 
-def test_every_problem_has_the_static_ctx_type():
-    """The tasks' signatures are known before a study is read (kernels.begin_compile): every problem's
-    ctx has the type kernels.CTX_TYPE, planar or spatial, scaled or not, with or without a frame."""
+def test_every_problem_has_the_static_inputs_type():
+    """The tasks' signatures are known before a study is read (engine.begin_compile): every problem's
+    EngineInputs has the type INPUTS_TYPE, planar or spatial, scaled or not, with or without a frame."""
     from numba import typeof
 
-    import isocull.engine.kernels as K
-    from isocull.reproduce import study_path
-    from isocull.study.problem import Problem, load_study, parse_study
+    from isocull.engine.inputs import INPUTS_TYPE, inputs_of
+    from isocull.studies import study_path
+    from isocull.study import Problem, load_study, parse_study
     from test_stewart import _random_stewart_problem
 
     studies = [load_study(study_path(s)) for s in ("table-4.1-row1", "fig-5.2", "rr-mass-fine")]
     studies.append(parse_study(_random_stewart_problem(1)))
     for st in studies:
-        assert typeof(Problem.from_study(st).ctx) == K.CTX_TYPE, st.name
+        assert typeof(inputs_of(Problem.from_study(st))) == INPUTS_TYPE, st.name
 
 
 def test_compile_plan_shares_the_tasks_out():
@@ -80,7 +82,7 @@ def test_compile_plan_shares_the_tasks_out():
     (one compiled loop) together; nothing for children when one task is missing or no child may run."""
     import itertools
 
-    import isocull.engine.kernels as K
+    import isocull.engine.plan as K
 
     # the plan's own estimates are re-measured from time to time: these fixed ones keep the cases apart
     C = {"sweep_chunk": 5.4, "ws_piece": 4.1, "exhaustive_chunk": 1.7, "alive_chunk": 1.5, "svd_general": 1.7,
@@ -119,7 +121,7 @@ def test_waiting_for_the_helper_child_ends_when_it_reports_or_fails():
     import subprocess
     import threading
 
-    import isocull.engine.kernels as K
+    import isocull.engine.plan as K
 
     for code, reports in (("print('shared', flush=True); import time; time.sleep(30)", True),
                           ("import sys; sys.exit(3)", False)):
@@ -146,7 +148,7 @@ def test_the_spatial_startup_study_is_a_small_6x6_problem():
     import tomllib
 
     from isocull.bench.suite import STARTUP_6X6
-    from isocull.study.problem import Problem, parse_study
+    from isocull.study import Problem, parse_study
 
     pr = Problem.from_study(parse_study(tomllib.loads(STARTUP_6X6)))
     assert (pr.rows, pr.cols) == (6, 6) and pr.design.size * pr.workspace.size < 2e7

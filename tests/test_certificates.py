@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 from numba import njit
 
 from isocull.engine.svd import MAX_DIM, extreme_sv, shifted_pd, shifted_pd_both
-from isocull.engine.kernels import certify_cull, down32, ratio_bound, up32
+from isocull.engine.pair import certify_cull, down32, up32
+from isocull.model.rules import ratio_bound
 
 
 @njit(cache=True)
@@ -160,7 +161,7 @@ def test_column_norms_cull_before_the_gram_matrix():
 def test_a_singular_pose_is_not_certified_against_a_zero_minimum():
     """With the running σ_min at 0 (a singular pose seen), another exactly singular pose must reach the
     exact path: it ties x̲, and ties go to the smaller pose index. A regular one is still certified."""
-    from isocull.engine.kernels import certify_pose
+    from isocull.engine.pair import certify_pose
 
     rng = np.random.default_rng(2)
     H = np.zeros((MAX_DIM, MAX_DIM))

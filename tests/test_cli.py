@@ -114,7 +114,7 @@ def test_reproduce_list_and_robots(capsys):
 @pytest.mark.parametrize("name", sorted(p.name for p in EX.glob("*.toml")))
 def test_examples_are_valid_studies(name):
     """Every example study file validates and builds a problem."""
-    from isocull.study.problem import Problem, load_study
+    from isocull.study import Problem, load_study
 
     p = Problem.from_study(load_study(EX / name))
     assert p.design.size > 0 and p.workspace.size > 0
@@ -134,7 +134,7 @@ def test_bench_certificates_row():
 def test_bench_certificate_study_row():
     """The whole-study row (issue 9, item 4): both runs alternate, find one optimum, report rates."""
     from isocull.bench.suite import bench_certificate_study
-    from isocull.study.problem import parse_study
+    from isocull.study import parse_study
     from test_stewart import _random_stewart_problem
 
     r = bench_certificate_study(parse_study({"name": "stewart-small", **_random_stewart_problem(3)}), repeats=1)

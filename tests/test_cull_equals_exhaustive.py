@@ -14,9 +14,9 @@ import math
 import numpy as np
 import pytest
 
-from isocull.search.culling import cull, exhaustive
+from isocull.api import cull, exhaustive
 from isocull.result import Status
-from isocull.study.problem import Problem, parse_study
+from isocull.study import Problem, parse_study
 
 CONSTRAINTS = ["a + b <= 2.5", "a * c >= 0.3 or b < 0.5"]
 MATRICES = ["m2"] * 8 + ["m3", "m6", "m76"]

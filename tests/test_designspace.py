@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from isocull.model.designspace import Axis, DesignSpace, grid_values
 from isocull.errors import ExpressionError, StudyError
 from isocull.model.expressions import STACK, evaluate, names_read
-from isocull.engine.kernels import advance, decode_a, decode_next, digits_of
+from isocull.engine.pair import advance, decode_a, decode_next, digits_of
 from isocull.robots import margin_forearm
 
 
@@ -111,7 +111,7 @@ def test_fused_program_forms_equal_the_stack_forms(a, b):
 @given(st.lists(st.integers(1, 7), min_size=0, max_size=5), st.data())
 def test_odometer_digits_equal_division(sizes, data):
     """Counting a range of designs' digits (the sweep's and feasibility loop's decoding) gives their mixed-radix digits."""
-    from isocull.engine.kernels import advance, digits_of
+    from isocull.engine.pair import advance, digits_of
 
     sz = np.array(sizes, dtype=np.int64)
     n = int(np.prod(sz)) if sizes else 1

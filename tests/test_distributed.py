@@ -14,11 +14,13 @@ import sys
 
 import pytest
 
-from isocull.search.culling import CullingSolver, cull
+from isocull.search.culling import CullingSolver
+
+from isocull.api import cull
 from isocull.errors import CheckpointError, StudyError
 from isocull.result import Status
-from isocull.reproduce import study_path
-from isocull.study.problem import Problem, load_study, parse_study
+from isocull.studies import study_path
+from isocull.study import Problem, load_study, parse_study
 
 try:
     import ray
@@ -194,7 +196,7 @@ def test_checkpoint_of_another_study_or_a_file_is_refused(problems, pool, tmp_pa
 @needs_ray
 def test_bench_ray_reports_times_messages_and_a_model(pool):
     """bench_ray measures 1 and 2 actors against the local engine and fits T(K) = T_s + T_p/K + R(t_0 + t_1 K)."""
-    from isocull.search.ray import bench_ray
+    from isocull.bench.ray import bench_ray
 
     out = bench_ray("table-4.1-row1", workers=(1, 2), repeats=1, pool=pool)
     assert [r["workers"] for r in out["runs"]] == [1, 2]
@@ -209,22 +211,22 @@ def test_pose_ranges_combine_to_the_whole_workspace_search():
     total orders) to the whole search: the same extremes, poses and counts, whatever the cut points."""
     import numpy as np
 
-    from isocull.search.ray import combine_extremes
-    from isocull.engine.kernels import WS_START
+    from isocull.engine import Engine
+    from isocull.model.rules import WS_START, merge_extremes
     from test_cull_equals_exhaustive import random_study
 
     rng = np.random.default_rng(0)
     problems = [Problem.from_study(load_study(study_path("table-4.1-row1")))]
     problems += [Problem.from_study(parse_study(random_study(seed))) for seed in range(0, 60, 5)]
     for problem in problems:
-        k, ctx, M, block = problem.kernels, problem.ctx, problem.workspace.size, problem.study.search.block
+        k, M, block = Engine(problem), problem.workspace.size, problem.study.search.block
         for d in {problem.initial, 0, problem.design.size - 1}:
-            full = k.ws_range(d, ctx, 0, M, block)
+            full = k.ws_range(d, 0, M, block)
             cuts = sorted({0, M, *rng.integers(0, M + 1, size=3).tolist()})
             ext, counts = WS_START, np.zeros(3, dtype=np.int64)
             for a, b in zip(cuts, cuts[1:]):
-                part = k.ws_range(d, ctx, a, b, block)
-                ext = combine_extremes(ext, part[:5], problem.is_gii)
+                part = k.ws_range(d, a, b, block)
+                ext = merge_extremes(ext, part[:5], problem.is_gii)
                 counts += part[5:8]
             assert ext == tuple(full[:5]) and counts.tolist() == list(full[5:8]), (problem.study.robot, d)
 
@@ -240,28 +242,29 @@ def test_missing_ray_is_a_clear_study_error(monkeypatch):
 
 def test_backend_arguments_are_validated():
     """Unknown backends, workers < 1 and ray options with the local backend are StudyErrors; local runs as cull."""
-    from isocull.search.ray import cull_problem, shard_layout
+    from isocull.search.ray import shard_layout
 
     problem = Problem.from_study(load_study(study_path("table-4.1-row1")))
     with pytest.raises(StudyError, match="unknown backend"):
-        cull_problem(problem, "dask")
+        cull(problem, backend="dask")
     with pytest.raises(StudyError, match="≥ 1"):
-        cull_problem(problem, "ray", workers=0)
+        cull(problem, backend="ray", workers=0)
     with pytest.raises(StudyError, match="ray backend only"):
-        cull_problem(problem, "local", address="auto")
-    assert cull_problem(problem).to_dict(timings=False) == CullingSolver(problem).run().to_dict(timings=False)
+        cull(problem, backend="local", address="auto")
+    assert cull(problem).to_dict(timings=False) == CullingSolver(problem).run().to_dict(timings=False)
     assert shard_layout(10, 4) == [(0, 2), (2, 5), (5, 7), (7, 10)] and shard_layout(2, 4) == [(0, 1), (1, 2)]
 
 
 def test_add_backend_options_extends_the_run_subcommand():
     """--backend, --address and --workers land on the run subparser, with choices and a positive K."""
-    from isocull.search.ray import add_backend_options
+    from isocull.cli.main import _add_backend_options
 
     p = argparse.ArgumentParser()
     sub = p.add_subparsers(dest="cmd")
-    sub.add_parser("run").add_argument("study")
+    run = sub.add_parser("run")
+    run.add_argument("study")
     sub.add_parser("bench")
-    add_backend_options(p)
+    _add_backend_options(run)
     a = p.parse_args(["run", "s.toml", "--backend", "ray", "--address", "auto", "--workers", "3"])
     assert (a.backend, a.address, a.workers) == ("ray", "auto", 3)
     assert p.parse_args(["run", "s.toml"]).backend == "local"

@@ -6,7 +6,7 @@ import pytest
 from isocull.cli.main import main
 from isocull.errors import StudyError
 from isocull.model.hand import PRESETS, task_preset
-from isocull.study.problem import Problem, parse_study
+from isocull.study import Problem, parse_study
 
 
 def test_presets_are_the_thesis_scalings():
@@ -31,7 +31,7 @@ def test_a_study_can_name_a_preset():
     """task = "hand-force-pen" builds the same problem as the numbers it stands for."""
     a = Problem.from_study(parse_study(_study("hand-force-pen")))
     b = Problem.from_study(parse_study(_study([1.0, 1.0, 1.5, 3.6, 3.9])))
-    assert np.array_equal(a.ctx[8], b.ctx[8]) and np.array_equal(a.ctx[9], b.ctx[9])
+    assert np.array_equal(a.normalization.T, b.normalization.T) and np.array_equal(a.normalization.task, b.normalization.task)
 
 
 def test_wrong_or_unknown_preset_is_a_clear_error(tmp_path, capsys):

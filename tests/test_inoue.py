@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from isocull.search.culling import cull, exhaustive
+from isocull.api import cull, exhaustive
 from isocull.model.orientation import rotation
 from isocull.robots import get_robot, known_robots
 from isocull.robots.inoue import MIRROR_ACTUATORS, Inoue, inoue_ik, inoue_jacobian
-from isocull.study.problem import Problem, parse_study
+from isocull.study import Problem, parse_study
 
 
 POSTURES = [(1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)]
@@ -147,8 +147,8 @@ def test_registered_and_listed():
 
 def test_table_7_4_study_size():
     """The shipped study has Table 7.4's 45,000,000 designs and the half Table 7.1 workspace (9·11·11·168·13)."""
-    from isocull.reproduce import study_path
-    from isocull.study.problem import load_study
+    from isocull.studies import study_path
+    from isocull.study import load_study
 
     pr = Problem.from_study(load_study(study_path("table-7.4")))
     assert pr.workspace.size == 9 * 11 * 11 * 168 * 13 == 2_378_376

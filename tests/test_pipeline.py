@@ -197,7 +197,7 @@ def test_the_shape_is_a_constant_and_other_shapes_code_is_compiled_out():
     other shapes' callees are not even typed (so not compiled). Outside it, sh.m / sh.n are constants too."""
     from numba import typeof, types
 
-    from isocull._numba.pipeline import Shape
+    from isocull._numba.shape import Shape
 
     ours = njit(pipeline_class=EnginePipeline)(_shape_task)
     plain = njit(_shape_task)
@@ -233,7 +233,7 @@ def test_the_scaling_kind_is_a_constant_too():
     task compiled without it holds no general-scaling code; the two kinds are two types (two compiled tasks)."""
     from numba import typeof, types
 
-    from isocull._numba.pipeline import Shape
+    from isocull._numba.shape import Shape
 
     ours = njit(pipeline_class=EnginePipeline)(_kind_task)
     for general in (False, True):
@@ -245,9 +245,9 @@ def test_the_scaling_kind_is_a_constant_too():
 
 
 def test_shape_of_a_problem_says_whether_its_scaling_is_general():
-    """kernels.shape_of: general for an end-effector frame or a rotated S'_R; not for none or a diagonal S_T."""
-    from isocull.engine.kernels import shape_of
-    from isocull.study.problem import Problem, parse_study
+    """engine.shape_of: general for an end-effector frame or a rotated S'_R; not for none or a diagonal S_T."""
+    from isocull.engine import inputs_of, shape_of
+    from isocull.study import Problem, parse_study
 
     base = {"robot": "planar-rr", "matrix": "jacobian", "design": {"axes": {"l1": {"values": [1.0, 2.0]},
                                                                             "l2": {"values": [1.0]}}},
@@ -256,5 +256,6 @@ def test_shape_of_a_problem_says_whether_its_scaling_is_general():
     for name, scaling in (("none", {}), ("diagonal", {"task": [1.0, 2.0]}),
                           ("rotated", {"task": [1.0, 2.0], "task_rotation_deg": 30.0})):
         p = Problem.from_study(parse_study({**base, "scaling": scaling}))
-        kinds[name] = shape_of(p.ctx).general
+        kinds[name] = shape_of(inputs_of(p)).general
+        assert p.normalization.general == kinds[name]
     assert kinds == {"none": False, "diagonal": False, "rotated": True}

@@ -26,7 +26,7 @@ from browser import playwright_and_chromium
 from isocull.cli.main import main
 from isocull.reproduce import Reproduction, study_path
 from isocull.viz.report import evaluate_workspace, mechanism_lines, reproduction_page
-from isocull.study.problem import Problem, load_study
+from isocull.study import Problem, load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 FIGURE = ROOT / "docs" / "figures" / "report-example.png"
@@ -114,7 +114,7 @@ def test_report_of_a_result_without_its_study(pages, tmp_path):
 def test_sigma_over_the_workspace_matches_the_engine():
     """The optimum's σ_min and σ_max evaluated pose by pose have the extremes the search reported (min σ_min,
     max σ_max, their ratio the GII); a subsample keeps the requested poses and the same values there."""
-    from isocull.search.culling import cull
+    from isocull.api import cull
 
     problem = Problem.from_study(load_study(STUDY))
     res = cull(problem)

@@ -203,8 +203,8 @@ def test_five_bar_inverse_jacobian_matches_finite_differences(branches):
 
 def test_five_bar_table_5_4_kinematic_gii():
     """Table 5.4: solutions A and B have kinematic GII 0.366 and 0.246 (w = 10, Δw = 0.1, elbow-out)."""
-    from isocull.search.culling import exhaustive
-    from isocull.study.problem import Problem, parse_study
+    from isocull.api import exhaustive
+    from isocull.study import Problem, parse_study
 
     def gii_of(**kw):
         st = parse_study({"robot": "five-bar", "matrix": "jacobian", "index": "gii", "robot_parameters": kw,

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from isocull.search.culling import cull, exhaustive
+from isocull.api import cull, exhaustive
 from isocull.engine.indices import gii
 from isocull.robots import PlanarRR
 from isocull.model.scaling import Convention, normalize, task_matrix, task_scaling
-from isocull.study.problem import Problem, parse_study
+from isocull.study import Problem, parse_study
 
 
 def test_s_t_of_eq_4_34():

@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from isocull.search.culling import CullingSolver, cull, exhaustive
+from isocull.search.culling import CullingSolver
+
+from isocull.api import cull, exhaustive
 from isocull.errors import CheckpointError
 from isocull.result import Status
-from isocull.study.problem import Problem, parse_study
+from isocull.study import Problem, parse_study
 
 
 def _study(**over):
@@ -176,7 +178,7 @@ def test_prefetch_hint_compiles_for_any_layout_and_changes_nothing():
     """isocull.engine.kernels.prefetch_row (the workspace search's pose prefetch) on C-contiguous and strided arrays."""
     from numba import njit
 
-    from isocull.engine.kernels import prefetch_row
+    from isocull._numba.compat import prefetch_row
 
     @njit
     def touch(a):

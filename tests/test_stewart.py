@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from isocull.search.culling import cull, exhaustive
+from isocull.api import cull, exhaustive
 from isocull.model.orientation import rotation, rotation_columns_xy, rotation_into
 from isocull.robots import Stewart, get_robot
 from isocull.robots.stewart import stewart_geometry, stewart_jacobian, stewart_legs
-from isocull.study.problem import Problem, load_study, parse_study
-from isocull.reproduce import study_path
+from isocull.study import Problem, load_study, parse_study
+from isocull.studies import study_path
 from isocull.model.workspace import solid_angle_count
 
 MIRROR_LEGS = [1, 0, 5, 4, 3, 2]  # q1↔q2, q3↔q6, q4↔q5 under x → −x (the pairing of (7.2))

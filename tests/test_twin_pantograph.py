@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from isocull.search.culling import cull, exhaustive
+from isocull.api import cull, exhaustive
 from isocull.robots import get_robot
 from isocull.robots.twin_pantograph import (TwinPantograph, pen_frame, twin_pantograph_dk, twin_pantograph_ik,
                                             twin_pantograph_jacobian)
-from isocull.study.problem import Problem, parse_study
+from isocull.study import Problem, parse_study
 
 
 ACTIVE_6DOF = [0, 1, 2, 4, 5, 6]  # §7.2: q4 passive

@@ -15,9 +15,9 @@ import textwrap
 import pytest
 
 from isocull.cli.main import main
-from isocull.search.culling import cull
+from isocull.api import cull
 from isocull.robots import get_robot
-from isocull.study.problem import load_study, parse_study
+from isocull.study import load_study, parse_study
 
 ARM = '''
 import math

@@ -19,7 +19,7 @@ from typing import Any
 from isocull.errors import StudyError
 from isocull.result import Result
 from isocull.search.culling import Callback, CullingSolver
-from isocull.search.culling import exhaustive as _exhaustive
+from isocull.search.exhaustive import exhaustive as _exhaustive
 from isocull.study import Problem, Study
 
 __all__ = ["BACKENDS", "cull", "exhaustive", "problem_of", "solve"]

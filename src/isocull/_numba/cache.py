@@ -24,7 +24,8 @@ from numba.core.caching import (
     UserWideCacheLocator,
 )
 
-__all__ = ["ENGINE_MODULES", "digest", "enable", "engine_sources", "robot_sources", "stamp_kernel"]
+__all__ = ["ENGINE_MODULES", "digest", "enable", "engine_sources", "load_cached", "robot_sources", "stamp_kernel",
+           "stamp_module"]
 
 _DIGESTS: dict[object, str] = {}  # py_func → digest of the files its compiled code depends on
 _warned = False
@@ -44,8 +45,9 @@ def digest(paths: Iterable[str | Path]) -> str:
 
 _ROOT = Path(__file__).resolve().parent.parent
 # the modules whose code is compiled into the engine loops (everything they call)
-ENGINE_MODULES = ("engine/kernels.py", "engine/svd.py", "model/expressions.py", "model/orientation.py", "_numba/cache.py",
-                  "_numba/pipeline.py")
+ENGINE_MODULES = ("engine/inputs.py", "engine/pair.py", "engine/tasks.py", "engine/svd.py", "model/expressions.py",
+                  "model/orientation.py", "model/rules.py", "_numba/cache.py", "_numba/pipeline.py", "_numba/shape.py",
+                  "_numba/intrinsics.py", "_numba/compat.py")
 
 
 def engine_sources() -> list[Path]:
@@ -96,3 +98,39 @@ def stamp_kernel(matrix_kernel) -> None:
     """Cache a robot kernel stamped with its own module file and the engine's and robots' sources (before its first use)."""
     py_file = getattr(matrix_kernel.py_func.__code__, "co_filename", None)
     enable(matrix_kernel, [*robot_sources(), *([py_file] if py_file else [])])
+
+
+def stamp_module(namespace: dict, sources: Iterable[str | Path]) -> None:
+    """Stamp every caching dispatcher in a module's namespace with the digest of ``sources``.
+
+    Numba would otherwise key their cache on their own file alone, and a helper that inlines code
+    from another file (``svd``, ``expressions``) could be loaded stale after an edit there.
+    """
+    from numba.core.registry import CPUDispatcher
+
+    for obj in list(namespace.values()):
+        # ``cache=True`` is not kept in targetoptions: a caching dispatcher is one with a FunctionCache
+        if isinstance(obj, CPUDispatcher) and isinstance(getattr(obj, "_cache", None), FunctionCache):
+            enable(obj, sources)
+
+
+def load_cached(fn, sig) -> bool:
+    """True if ``fn`` for ``sig`` is compiled or can be loaded from the disk cache (and is then loaded).
+
+    Used by the compile plan (:mod:`isocull.engine.plan`) to leave out of its child processes what the
+    cache already holds."""
+    if sig in fn.overloads:
+        return True
+    cache = getattr(fn, "_cache", None)
+    if not isinstance(cache, FunctionCache):  # compiling in memory: nothing to share with other processes
+        return True
+    try:
+        cres = cache.load_overload(sig, fn.targetctx)
+    except Exception:  # an unreadable entry: Numba recompiles it
+        return False
+    if cres is None:
+        return False
+    # keep what was loaded, as Dispatcher.compile does on a cache hit (else the caller loads it again)
+    fn.targetctx.insert_user_function(cres.entry_point, cres.fndesc, [cres.library])
+    fn.add_overload(cres)
+    return True

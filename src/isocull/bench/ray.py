@@ -26,7 +26,7 @@ import numpy as np
 
 from isocull.search.culling import CullingSolver
 from isocull.search.ray import STATS, RaySolver, _ray, actor_pool
-from isocull.study.problem import Problem
+from isocull.study import Problem
 
 __all__ = ["bench_ray"]
 
@@ -60,8 +60,8 @@ def bench_ray(study: str = "rr-mass-fine", workers: tuple[int, ...] = (1, 2), th
         path and overhead seconds, β, γ, measured speed-up and efficiency, per-loop rows) and
         ``model`` (its terms, ``predicted`` per K for separate machines, ``check`` here).
     """
-    from isocull.reproduce import study_path
-    from isocull.study.problem import load_study
+    from isocull.studies import study_path
+    from isocull.study import load_study
 
     ray = _ray()
     problem = Problem.from_study(load_study(study_path(study)))

@@ -18,10 +18,12 @@ from typing import Any
 import numba
 import numpy as np
 
-from isocull.engine.svd import batch_extreme_sv, batch_extreme_sv_scalar
+from isocull.engine.svd import batch_extreme_sv_scalar
+from isocull.engine.svd_lanes import batch_extreme_sv
+from isocull.engine import Engine
 from isocull.search.culling import CullingSolver
-from isocull.reproduce import study_path
-from isocull.study.problem import Problem, Study, load_study
+from isocull.studies import study_path
+from isocull.study import Problem, Study, load_study
 
 __all__ = ["bench_engine", "bench_kernels", "bench_studies", "run_bench"]
 
@@ -137,27 +139,27 @@ def bench_engine(repeats: int = 3, designs: int | None = None) -> dict[str, Any]
     import math
 
     from isocull.reproduce.five_bar import _five_bar_52
-    from isocull.study.problem import parse_study
+    from isocull.study import parse_study
 
     problem = Problem.from_study(parse_study(_five_bar_52(10.4, 1.0, -1.0)))
-    k, ctx = problem.kernels, problem.ctx
+    k = Engine(problem)
     N = problem.design.size if designs is None else min(designs, problem.design.size)
     M = problem.workspace.points.shape[0]
     ub = np.full(N, np.inf, dtype=np.float32)
     lb = np.zeros(N, dtype=np.float32)
     alive = np.zeros(N, dtype=np.uint8)
     vals = np.empty(200)
-    k.init_alive(0, N, ctx, alive)
-    k.design_sweep(0, min(N, 100), ctx, ub, lb, alive, M // 2, -1, -math.inf, -1)  # compile
-    k.exhaustive(0, 2, ctx, vals)
+    k.init_alive(0, N, alive)
+    k.design_sweep(0, min(N, 100), ub, lb, alive, M // 2, -1, -math.inf, -1)  # compile
+    k.exhaustive(0, 2, vals)
     row: dict[str, Any] = {"space": "five-bar Table 5.2, r = 10.4", "designs": N, "poses": M}
     threads = numba.get_num_threads()
     for label, nt in (("", threads), ("_1thread", 1)):
         numba.set_num_threads(nt)
         try:
-            k.init_alive(0, N, ctx, alive)
-            sweep = _best_rate(lambda: k.design_sweep(0, N, ctx, ub, lb, alive, M // 2, -1, -math.inf, -1), N, repeats)
-            pairs = _best_rate(lambda: k.exhaustive(0, vals.size, ctx, vals), vals.size * M, repeats)
+            k.init_alive(0, N, alive)
+            sweep = _best_rate(lambda: k.design_sweep(0, N, ub, lb, alive, M // 2, -1, -math.inf, -1), N, repeats)
+            pairs = _best_rate(lambda: k.exhaustive(0, vals.size, vals), vals.size * M, repeats)
         finally:
             numba.set_num_threads(threads)
         row[f"sweep_ns_per_design{label}"] = 1e9 / sweep
@@ -170,7 +172,7 @@ def bench_certificates(study: str = "table-5.5", poses: int = 300_000, designs: 
     """Certificates against exact evaluation, per pair, in the engine's two loops (issue 9, item 4).
 
     ``workspace``: one design of the study (index N // 3) searched over its first ``poses`` poses
-    (``Kernels.ws_range``), ns per pose with and without certificates. ``sweep``: ``designs``
+    (:meth:`Engine.ws_range <isocull.engine.Engine.ws_range>`), ns per pose with and without certificates. ``sweep``: ``designs``
     designs at the middle pose, every one of them alive, against a threshold ŝ = 0.3 (most are
     culled: what a certificate can save), ns per design with certificates and with the exact
     path (the study with ``certificates = false``). One thread, best of ``repeats``, the two
@@ -179,29 +181,28 @@ def bench_certificates(study: str = "table-5.5", poses: int = 300_000, designs: 
     import math
 
     row: dict[str, Any] = {"study": study, "threads": 1, "poses": poses, "designs": designs}
-    pr = {c: Problem.from_study(_study(study if c else f"{study}:certificates=false")) for c in (True, False)}
+    pr = {c: Engine(Problem.from_study(_study(study if c else f"{study}:certificates=false"))) for c in (True, False)}
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
         ws = {True: math.inf, False: math.inf}
         sw = {True: math.inf, False: math.inf}
-        n = min(designs, pr[True].design.size)
+        n = min(designs, pr[True].problem.design.size)
         ub = np.empty(n, dtype=np.float32)
         lb = np.empty(n, dtype=np.float32)
         alive = np.empty(n, dtype=np.uint8)
         for _ in range(repeats):
-            for c, p in pr.items():
-                k, ctx = p.kernels, p.ctx
-                M = ctx[5].shape[0]
+            for c, k in pr.items():
+                M = k.inputs.poses.shape[0]
                 last = min(poses, M)
                 t0 = time.perf_counter()
-                k.ws_range(p.design.size // 3, ctx, 0, last, 4096)
+                k.ws_range(k.problem.design.size // 3, 0, last, 4096)
                 ws[c] = min(ws[c], (time.perf_counter() - t0) / last * 1e9)
-                k.init_alive(0, n, ctx, alive)
+                k.init_alive(0, n, alive)
                 ub[:] = np.inf
                 lb[:] = 0.0
                 t0 = time.perf_counter()
-                k.design_sweep(0, n, ctx, ub, lb, alive, M // 2, -1, 0.3, -1)
+                k.design_sweep(0, n, ub, lb, alive, M // 2, -1, 0.3, -1)
                 sw[c] = min(sw[c], (time.perf_counter() - t0) / n * 1e9)
     finally:
         numba.set_num_threads(threads)

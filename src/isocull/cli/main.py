@@ -34,6 +34,25 @@ class _UsageError(Exception):
     pass
 
 
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be ≥ 1, got {value}")
+    return value
+
+
+def _add_backend_options(run: argparse.ArgumentParser) -> None:
+    """``--backend {local,ray}``, ``--address`` and ``--workers K`` of ``isocull run`` (:func:`isocull.api.cull`)."""
+    from isocull.api import BACKENDS
+
+    run.add_argument("--backend", choices=BACKENDS, default="local",
+                     help="local: this process; ray: design shards on Ray actors (needs isocull[ray])")
+    run.add_argument("--address", metavar="ADDR",
+                     help='Ray cluster: "auto" or HOST:PORT (default: start Ray on this machine)')
+    run.add_argument("--workers", type=_positive_int, metavar="K",
+                     help="Ray actors, one contiguous design shard each (default: one per node)")
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="isocull", description="Certified GII robot design optimization by culling (Stocco 1999).")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
@@ -44,9 +63,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--checkpoint", metavar="FILE", help="write the solver state here; resume from it if it exists")
     r.add_argument("--checkpoint-interval", type=float, default=30.0, metavar="S", help="seconds between checkpoints")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
-    from isocull.search.ray import add_backend_options
-
-    add_backend_options(r)
+    _add_backend_options(r)
     rr = sub.add_parser("report", help="write a self-contained HTML report of a study or of a `run --json` result")
     rr.add_argument("input", metavar="RESULT.json|STUDY.toml", help="a result of `isocull run --json`, or a study to run")
     rr.add_argument("-o", "--output", default="report.html", metavar="FILE", help="the HTML file (default report.html)")
@@ -124,30 +141,32 @@ def _print_result(con: Console, res) -> None:
 
 
 def _begin_compile(study, tasks: tuple[str, ...]) -> None:
-    """Start compiling what the disk cache lacks of ``tasks`` for the study's matrix shape, in child processes
-    while the problem is built (:func:`isocull.engine.kernels.begin_compile`). The shape is read off the robot class
-    (cheap); if that fails nothing starts, and :meth:`isocull.study.problem.Problem.from_study` reports the error."""
-    from isocull.engine.kernels import begin_compile
+    """Start compiling what the disk cache lacks of ``tasks`` for the study's matrix shape and normalization, in
+    child processes while the problem is built (:func:`isocull.engine.begin_compile`). Both are read off the robot
+    class and the study's scaling (cheap; the same rule as the problem's own, :attr:`Normalization.general`); if
+    that fails nothing starts, and :meth:`isocull.study.Problem.from_study` reports the error."""
+    from isocull.engine import begin_compile
     from isocull.robots import get_robot
+    from isocull.study.problem import normalization_of
 
     try:
-        spec = get_robot(study.robot).spec(study.matrix)
+        robot = get_robot(study.robot)
+        spec = robot.spec(study.matrix)
+        general = normalization_of(study, robot, spec).general
     except Exception:
         return
-    sc = study.scaling  # a full T(x): an end-effector frame or a rotated S'_R (else none, or diagonal)
-    general = sc.task_frame == "end-effector" or sc.task_rotation is not None or sc.task_rotation_deg != 0.0
     begin_compile(tasks, (int(spec.rows), int(spec.cols), general))
 
 
 def _run(args, out: Console, err: Console) -> int:
-    from isocull.search.culling import CullingSolver, exhaustive
-    from isocull.study.problem import Problem, load_study
+    from isocull.api import cull, exhaustive
+    from isocull.study import Problem, load_study
 
     study = load_study(args.study)
     if args.method:
         study = study.model_copy(update={"method": args.method})
     if study.method != "exhaustive" and args.backend == "local" and args.address is None and args.workers is None:
-        from isocull.engine.kernels import tasks_needed
+        from isocull.engine import tasks_needed
 
         _begin_compile(study, tasks_needed(bool(study.design.constraints)))
     problem = Problem.from_study(study)
@@ -167,14 +186,9 @@ def _run(args, out: Console, err: Console) -> int:
             if args.backend != "local":
                 err.print("note: --backend applies to culling only; exhaustive search runs locally")
             res = exhaustive(problem, callback=cb)
-        elif args.backend == "local" and args.address is None and args.workers is None:
-            res = CullingSolver(problem, checkpoint=args.checkpoint, checkpoint_interval=args.checkpoint_interval,
-                                callback=cb).run()
         else:
-            from isocull.search.ray import cull_problem
-
-            res = cull_problem(problem, args.backend, args.address, args.workers, callback=cb,
-                               checkpoint=args.checkpoint, checkpoint_interval=args.checkpoint_interval)
+            res = cull(problem, callback=cb, checkpoint=args.checkpoint, checkpoint_interval=args.checkpoint_interval,
+                       backend=args.backend, address=args.address, workers=args.workers)
     if args.json:
         from pathlib import Path
 
@@ -265,17 +279,17 @@ def _reproduce(args, out: Console) -> int:
 
 
 def _demo(args, out: Console) -> int:
-    from isocull.search.culling import cull, exhaustive
-    from isocull.engine.kernels import precompile, tasks_needed
-    from isocull.reproduce import study_path
-    from isocull.study.problem import Problem, load_study
+    from isocull.api import cull, exhaustive
+    from isocull.engine import Engine, tasks_needed
+    from isocull.studies import study_path
+    from isocull.study import Problem, load_study
 
     t0 = time.perf_counter()
     study = load_study(study_path("table-4.1-row1"))
     tasks = tasks_needed(bool(study.design.constraints), exhaustive=True)  # both searches' tasks
     _begin_compile(study, tasks)  # in child processes while the problem is built
     problem = Problem.from_study(study)
-    precompile(tasks, problem.ctx)  # at once: in parallel where not cached yet
+    Engine(problem).precompile(tasks)  # at once: in parallel where not cached yet
     engine_s = time.perf_counter() - t0
     res = cull(problem)
     ex = exhaustive(problem)

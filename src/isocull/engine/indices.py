@@ -9,7 +9,7 @@ Documented values for degenerate input:
 
 * a singular matrix has σ_min = 0, so κ = inf, 1/κ = 0, and any GII containing it is 0;
 * a matrix with a NaN or inf entry is treated as singular (σ_min = 0, σ_max = inf),
-  the same rule the culling engine applies (:mod:`isocull.engine.kernels`);
+  the same rule the culling engine applies (:mod:`isocull.engine`);
 * the all-zero matrix has σ_min = σ_max = 0, κ = inf and 1/κ = 0.
 """
 
@@ -18,7 +18,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from isocull.engine.svd import MAX_DIM, batch_extreme_sv
+from isocull.engine.svd import MAX_DIM
+from isocull.engine.svd_lanes import batch_extreme_sv
 from isocull.errors import ShapeError
 
 __all__ = [

@@ -209,7 +209,7 @@ def sv_general(G, m, n, A, diag, off) -> tuple[float, float]:
 @njit(**_OPTS, inline="always")
 def _sv_general_call(sh, G, m, n, A, diag, off) -> tuple[float, float]:
     """:func:`sv_general` in the calling convention :func:`extreme_sv_of` uses (``sh`` unused: the engine's
-    tasks call instead a copy compiled for their shape, :func:`isocull.engine.kernels._sv_task`)."""
+    tasks call instead a copy compiled for their shape, :func:`isocull.engine.tasks.sv_task`)."""
     return sv_general(G, m, n, A, diag, off)
 
 
@@ -384,7 +384,7 @@ def extreme_sv_of(G, m, n, A, diag, off, general, sh, S) -> tuple[float, float]:
     (the engine's tasks, whose m and n are constants, keep only their shape's branch);
     :func:`extreme_sv` is the same, compiled once for any shape. ``general(sh, G, m, n, A, diag, off)`` is
     the general path: :func:`sv_general` (:func:`_sv_general_call`, sh None) or, in the engine's tasks, a
-    function value for its copy compiled for their shape (:func:`isocull.engine.kernels.svd_at`); S is scratch
+    function value for its copy compiled for their shape (:func:`isocull._numba.compat.svd_at`); S is scratch
     (≥ m × n, not G) for the copy G / max|g_ij| at extreme magnitudes (:func:`_scaled_general`'s
     operations, so that nothing but ``general`` is called).
     """
@@ -582,20 +582,6 @@ def shifted_pd_both(A, k, slo, shi, W, D1, D2):
             W[j, i] = t2
     return True
 
-
-def batch_extreme_sv(Gs, out_min, out_max):
-    """σ_min, σ_max of each (m, n) matrix of Gs (B, m, n), in parallel; NaN/inf → (0, inf).
-
-    6 × 6 batches (the spatial robots' matrices) go to :func:`isocull.engine.svd_lanes.batch_extreme_sv6`,
-    which evaluates eight matrices at once in SIMD lanes (same algorithm and accuracy); every
-    other shape to :func:`batch_extreme_sv_scalar`. The culling engine evaluates one pair at a
-    time with :func:`extreme_sv` and does not use either.
-    """
-    if Gs.ndim == 3 and Gs.shape[1:] == (6, 6) and Gs.dtype == np.float64 and Gs.flags.c_contiguous:
-        from isocull.engine.svd_lanes import batch_extreme_sv6
-
-        return batch_extreme_sv6(Gs, out_min, out_max)
-    return batch_extreme_sv_scalar(Gs, out_min, out_max)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

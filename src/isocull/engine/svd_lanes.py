@@ -28,7 +28,7 @@ matrix could under- or overflow, is divided by 2^e (e: the exponent of its large
 exact) and its group evaluated again; its σ's are multiplied back, so results scale exactly
 with powers of 2. Zero matrices and lanes not converged after :data:`MAX_STEPS` steps are
 recomputed by the scalar :func:`isocull.engine.svd.extreme_sv`. A matrix with a NaN or inf entry
-gives (0, inf), the rule of :func:`isocull.engine.svd.batch_extreme_sv`.
+gives (0, inf), the rule of :func:`batch_extreme_sv`.
 """
 
 from __future__ import annotations
@@ -39,10 +39,10 @@ from pathlib import Path
 import numpy as np
 from numba import njit, prange
 
-from isocull._numba import cache as _cache
-from isocull.engine.svd import MAX_DIM, extreme_sv, recurrence_step
+from isocull._numba import compat
+from isocull.engine.svd import MAX_DIM, batch_extreme_sv_scalar, extreme_sv, recurrence_step
 
-__all__ = ["LANES", "MAX_STEPS", "batch_extreme_sv6"]
+__all__ = ["LANES", "MAX_STEPS", "batch_extreme_sv", "batch_extreme_sv6"]
 
 LANES = 8  #: matrices evaluated together
 MAX_STEPS = 60  #: Laguerre steps before the scalar kernel takes over a lane
@@ -353,4 +353,17 @@ def batch_extreme_sv6(Gs, out_min, out_max):
 
 
 # the scalar path compiles _svd's extreme_sv into this loop: stamp its cache with both files
-_cache.enable(batch_extreme_sv6, [Path(__file__).resolve(), Path(__file__).resolve().with_name("svd.py")])
+compat.stamp(batch_extreme_sv6, [Path(__file__).resolve(), Path(__file__).resolve().with_name("svd.py")])
+
+
+def batch_extreme_sv(Gs, out_min, out_max):
+    """σ_min, σ_max of each (m, n) matrix of Gs (B, m, n), in parallel; NaN/inf → (0, inf).
+
+    6 × 6 batches (the spatial robots' matrices) go to :func:`batch_extreme_sv6`, which evaluates eight
+    matrices at once in SIMD lanes (same algorithm and accuracy); every other shape to
+    :func:`isocull.engine.svd.batch_extreme_sv_scalar`. The culling engine evaluates one pair at a time
+    with :func:`isocull.engine.svd.extreme_sv` and does not use either.
+    """
+    if Gs.ndim == 3 and Gs.shape[1:] == (6, 6) and Gs.dtype == np.float64 and Gs.flags.c_contiguous:
+        return batch_extreme_sv6(Gs, out_min, out_max)
+    return batch_extreme_sv_scalar(Gs, out_min, out_max)

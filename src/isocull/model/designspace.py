@@ -77,7 +77,7 @@ def tail_split(derived: tuple[tuple[str, str], ...], last: str) -> tuple[list, l
     Consecutive designs of a sweep differ mostly in the last axis (it varies fastest), and the
     rest's values depend only on the other axes and the fixed parameters, so a sweep recomputes
     only the last axis's value, the tail and the constraints while the other digits stay
-    (:func:`isocull.engine.kernels.decode_next`). The rest then the tail is an order the assignments may
+    (:func:`isocull.engine.pair.decode_next`). The rest then the tail is an order the assignments may
     run in, as none of the rest reads a tail value. None when an assignment reads a derived value
     not assigned before it (itself or a later one): in the full program it reads the template's
     NaN, and reusing the last design's values would not.

@@ -163,6 +163,132 @@ _COPY, _BIN = 21, 22
 _BIN_OPS = (4, 5, 6, 7)
 
 
+def _parse(src: str, slots: Mapping[str, int], field: str, boolean: bool) -> ast.AST:
+    """The expression's tree, after :func:`translate` has validated it (with clear errors) and the
+    functions' argument counts have been checked."""
+    translate(src, slots, field, boolean=boolean)
+    tree = ast.parse(src.strip(), mode="eval").body
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call):
+            name = node.func.id  # type: ignore[attr-defined]
+            if name in _F1 and len(node.args) != 1:
+                raise ExpressionError(field, src, f"{name}() takes exactly one argument")
+            if name in ("atan2", "hypot") and len(node.args) != 2:
+                raise ExpressionError(field, src, f"{name}() takes exactly two arguments")
+    return tree
+
+
+class _Assembler:
+    """A postfix program being built: its code, its constants and the stack depth (now, deepest)."""
+
+    def __init__(self, slots: Mapping[str, int]):
+        self.slots = slots
+        self.code: list[int] = []
+        self.consts: list[float] = []
+        self.depth = 0
+        self.deepest = 0
+
+    def push(self, n: int = 1) -> None:
+        self.depth += n
+        self.deepest = max(self.deepest, self.depth)
+
+    def constant(self, value: float) -> None:
+        self.code.extend((_CONST, len(self.consts)))
+        self.consts.append(value)
+        self.push()
+
+    def slot(self, node: ast.AST) -> int | None:
+        """The parameter slot ``node`` reads, if it is a bare parameter name."""
+        return self.slots[node.id] if isinstance(node, ast.Name) and node.id in self.slots else None
+
+    def emit(self, node: ast.AST) -> None:
+        """The stack code of an expression tree (one value left on the stack)."""
+        code = self.code
+        if isinstance(node, ast.Constant):
+            self.constant(float(node.value))
+        elif isinstance(node, ast.Name):
+            if node.id in self.slots:
+                code.extend((_LOAD, self.slots[node.id]))
+                self.push()
+            else:
+                self.constant(float(eval(CONSTANTS[node.id])))
+        elif isinstance(node, ast.BinOp):
+            self.emit(node.left)
+            self.emit(node.right)
+            code.append(_ARITH[type(node.op)])
+            self.push(-1)
+        elif isinstance(node, ast.UnaryOp):
+            self.emit(node.operand)
+            if isinstance(node.op, ast.USub):
+                code.append(_NEG)
+            elif isinstance(node.op, ast.Not):
+                code.append(_NOT)
+        elif isinstance(node, ast.BoolOp):
+            self.emit(node.values[0])
+            for v in node.values[1:]:
+                self.emit(v)
+                code.append(_AND if isinstance(node.op, ast.And) else _OR)
+                self.push(-1)
+        elif isinstance(node, ast.Compare):
+            self._compare(node)
+        elif isinstance(node, ast.Call):
+            self._call(node)
+        else:  # pragma: no cover - translate() has already rejected it
+            raise AssertionError(type(node).__name__)
+
+    def _compare(self, node: ast.Compare) -> None:
+        """``a < b <= c`` as ``(a < b) and (b <= c)``."""
+        left = node.left
+        for i, (op, right) in enumerate(zip(node.ops, node.comparators)):
+            self.emit(left)
+            self.emit(right)
+            self.code.append(_CMP[type(op)])
+            self.push(-1)
+            if i:
+                self.code.append(_AND)
+                self.push(-1)
+            left = right
+
+    def _call(self, node: ast.Call) -> None:
+        """A function of one argument, or one of two and more folded left (``min(a, b, c)``)."""
+        name = node.func.id  # type: ignore[attr-defined]
+        self.emit(node.args[0])
+        if name in _F1:
+            self.code.append(_F1[name])
+            return
+        for a in node.args[1:]:
+            self.emit(a)
+            self.code.append(_F2[name])
+            self.push(-1)
+
+    def assign(self, name: str, tree: ast.AST) -> None:
+        """p[slot of name] = tree: fused (COPY, BIN) where it is a copy or one of + − × ÷ of two slots."""
+        slots, code = self.slots, self.code
+        if self.slot(tree) is not None:
+            code.extend((_COPY, self.slot(tree), slots[name]))
+        elif (isinstance(tree, ast.BinOp) and _ARITH[type(tree.op)] in _BIN_OPS
+              and self.slot(tree.left) is not None and self.slot(tree.right) is not None):
+            code.extend((_BIN, _ARITH[type(tree.op)], self.slot(tree.left), self.slot(tree.right), slots[name]))
+        else:
+            self.emit(tree)
+            code.extend((_STORE, slots[name]))
+            self.push(-1)
+
+    def program(self, derived: Sequence[tuple[str, str]], constraints: Sequence[str], marks: list[int] | None) -> None:
+        """One program: the derived assignments in order, then the constraint checks, then END."""
+        for name, src in derived:
+            if marks is not None:
+                marks.append(len(self.code))
+            self.assign(name, _parse(src, self.slots, f"design.derived.{name}", False))
+        if marks is not None:
+            marks.append(len(self.code))
+        for i, src in enumerate(constraints):
+            self.emit(_parse(src, self.slots, f"design.constraints[{i}]", True))
+            self.code.append(_CHECK)
+            self.push(-1)
+        self.code.append(_END)
+
+
 def compile_program(
     derived: Sequence[tuple[str, str]], constraints: Sequence[str], slots: Mapping[str, int],
     pcs: list[int] | None = None, more: Sequence[tuple[Sequence[tuple[str, str]], Sequence[str]]] = (),
@@ -177,114 +303,15 @@ def compile_program(
     is compiled after the program's end as a program of its own, sharing ``consts``; ``pcs``
     then also receives where each begins.
     """
-    code: list[int] = []
-    consts: list[float] = []
-    depth = [0, 0]
-
-    def push(n: int = 1) -> None:
-        depth[0] += n
-        depth[1] = max(depth[1], depth[0])
-
-    def emit(node: ast.AST) -> None:
-        if isinstance(node, ast.Constant):
-            code.extend((_CONST, len(consts)))
-            consts.append(float(node.value))
-            push()
-        elif isinstance(node, ast.Name):
-            if node.id in slots:
-                code.extend((_LOAD, slots[node.id]))
-            else:
-                code.extend((_CONST, len(consts)))
-                consts.append(float(eval(CONSTANTS[node.id])))
-            push()
-        elif isinstance(node, ast.BinOp):
-            emit(node.left)
-            emit(node.right)
-            code.append(_ARITH[type(node.op)])
-            push(-1)
-        elif isinstance(node, ast.UnaryOp):
-            emit(node.operand)
-            if isinstance(node.op, ast.USub):
-                code.append(_NEG)
-            elif isinstance(node.op, ast.Not):
-                code.append(_NOT)
-        elif isinstance(node, ast.BoolOp):
-            emit(node.values[0])
-            for v in node.values[1:]:
-                emit(v)
-                code.append(_AND if isinstance(node.op, ast.And) else _OR)
-                push(-1)
-        elif isinstance(node, ast.Compare):
-            left = node.left
-            for i, (op, right) in enumerate(zip(node.ops, node.comparators)):
-                emit(left)
-                emit(right)
-                code.append(_CMP[type(op)])
-                push(-1)
-                if i:
-                    code.append(_AND)
-                    push(-1)
-                left = right
-        elif isinstance(node, ast.Call):
-            name = node.func.id  # type: ignore[attr-defined]
-            if name in _F1:
-                emit(node.args[0])
-                code.append(_F1[name])
-            else:
-                emit(node.args[0])
-                for a in node.args[1:]:
-                    emit(a)
-                    code.append(_F2[name])
-                    push(-1)
-        else:  # pragma: no cover - translate() has already rejected it
-            raise AssertionError(type(node).__name__)
-
-    def parse(src: str, field: str, boolean: bool) -> ast.AST:
-        translate(src, slots, field, boolean=boolean)  # validates, with clear errors
-        tree = ast.parse(src.strip(), mode="eval").body
-        for node in ast.walk(tree):
-            if isinstance(node, ast.Call):
-                name = node.func.id  # type: ignore[attr-defined]
-                want = 1 if name in _F1 else None
-                if want is not None and len(node.args) != 1:
-                    raise ExpressionError(field, src, f"{name}() takes exactly one argument")
-                if name in ("atan2", "hypot") and len(node.args) != 2:
-                    raise ExpressionError(field, src, f"{name}() takes exactly two arguments")
-        return tree
-
-    def slot(node: ast.AST) -> int | None:
-        return slots[node.id] if isinstance(node, ast.Name) and node.id in slots else None
-
-    def body(derived: Sequence[tuple[str, str]], constraints: Sequence[str], marks: list[int] | None) -> None:
-        for name, src in derived:
-            if marks is not None:
-                marks.append(len(code))
-            tree = parse(src, f"design.derived.{name}", False)
-            if slot(tree) is not None:
-                code.extend((_COPY, slot(tree), slots[name]))
-            elif (isinstance(tree, ast.BinOp) and _ARITH[type(tree.op)] in _BIN_OPS
-                  and slot(tree.left) is not None and slot(tree.right) is not None):
-                code.extend((_BIN, _ARITH[type(tree.op)], slot(tree.left), slot(tree.right), slots[name]))
-            else:
-                emit(tree)
-                code.extend((_STORE, slots[name]))
-                push(-1)
-        if marks is not None:
-            marks.append(len(code))
-        for i, src in enumerate(constraints):
-            emit(parse(src, f"design.constraints[{i}]", True))
-            code.append(_CHECK)
-            push(-1)
-        code.append(_END)
-
-    body(derived, constraints, pcs)
+    asm = _Assembler(slots)
+    asm.program(derived, constraints, pcs)
     for d2, c2 in more:
         if pcs is not None:
-            pcs.append(len(code))
-        body(d2, c2, None)
-    if depth[1] > STACK:
-        raise ExpressionError("design", depth[1], f"expressions nest too deeply (stack {depth[1]} > {STACK})")
-    return np.array(code, dtype=np.int64), np.array(consts if consts else [0.0], dtype=np.float64)
+            pcs.append(len(asm.code))
+        asm.program(d2, c2, None)
+    if asm.deepest > STACK:
+        raise ExpressionError("design", asm.deepest, f"expressions nest too deeply (stack {asm.deepest} > {STACK})")
+    return np.array(asm.code, dtype=np.int64), np.array(asm.consts if asm.consts else [0.0], dtype=np.float64)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -301,7 +328,12 @@ def _basic(f, a, b):
 
 @njit(cache=True, error_model="numpy")
 def run_program(code, consts, p, stack):
-    """Interpret a program over the parameter vector p; returns feasibility."""
+    """Interpret a program over the parameter vector p; returns feasibility.
+
+    One function on purpose, whatever its length: it is the compiled interpreter's dispatch loop
+    (one ``while`` over the opcodes), run inside the engine's kernels for every decoded design, and
+    splitting its branches into functions would put a call, or an inlining Numba may not do, in
+    the hottest loop of the decoder."""
     ok = True
     sp = 0
     pc = 0

@@ -77,12 +77,13 @@ def worse(value, d, s_hat, inc):
     return value < s_hat or (value == s_hat and d > inc)
 
 
-def design_value(kind: int, lo: float, hi: float) -> float:
+@njit(cache=True, inline="always")
+def design_value(kind, lo, hi):
     """The index of a design from its workspace extremes: GII min σ_min / max σ_max (3.6), 0 when either is
     not positive; a local index: its minimum ``lo``."""
     if kind != INDEX_GII:
         return lo
-    return lo / hi if (lo > 0.0 and hi > 0.0) else 0.0
+    return (lo / hi) if (lo > 0.0 and hi > 0.0) else 0.0
 
 
 def early_value(kind: int, lo: float, hi: float) -> float:

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import enum
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -33,7 +34,11 @@ from numpy.typing import ArrayLike, NDArray
 from isocull.errors import ShapeError, StudyError
 
 __all__ = [
+    "FRAME_BASE",
+    "FRAME_PLANAR",
+    "FRAME_SPATIAL",
     "Convention",
+    "Normalization",
     "normalize",
     "rotation_2d",
     "task_matrix",
@@ -57,6 +62,45 @@ class Convention(enum.IntEnum):
             raise StudyError(
                 "scaling.convention", name, "expected one of: " + ", ".join(c.name.lower() for c in cls)
             ) from None
+
+
+#: Where a study's task specification is given: the base frame, or the end-effector frame of a planar pose
+#: angle (S_R(x) of §4.2 after (4.12)) or of a spatial orientation (B.1) (§7.2).
+FRAME_BASE, FRAME_PLANAR, FRAME_SPATIAL = 0, 1, 2
+
+
+@dataclass(frozen=True, eq=False)
+class Normalization:
+    """A study's normalization of its design matrix, as the engine applies it (the module table).
+
+    Attributes:
+        convention: the formula (:class:`Convention`).
+        T: (k, k) the task-side matrix of the module table (for the base frame; see ``frame``).
+        task: (k,) S'_T's diagonal (the maximum task-space values, (4.9)).
+        alpha: S'_R's planar angle α (4.8), radians (used per pose in an end-effector frame).
+        frame: :data:`FRAME_BASE`, :data:`FRAME_PLANAR` or :data:`FRAME_SPATIAL`.
+        frame_column: the pose column of the frame's (first) angle; −1 in the base frame.
+        scaled: whether any scaling is given (else Ĝ = G).
+        diagonal: whether T is diagonal.
+        sj_slot: (j,) per actuator axis the parameter slot of its S_J entry (a design variable, §4.4), or −1.
+        sj_fixed: (j,) the fixed S_J entries (1.0 where ``sj_slot`` names a variable).
+    """
+
+    convention: Convention
+    T: NDArray[np.float64]
+    task: NDArray[np.float64]
+    alpha: float
+    frame: int
+    frame_column: int
+    scaled: bool
+    diagonal: bool
+    sj_slot: NDArray[np.int64]
+    sj_fixed: NDArray[np.float64]
+
+    @property
+    def general(self) -> bool:
+        """Whether the task-side matrix is not diagonal in the base frame (a rotated S'_R or an end-effector frame)."""
+        return self.scaled and not (self.diagonal and self.frame == FRAME_BASE)
 
 
 def rotation_2d(alpha: float) -> NDArray[np.float64]:

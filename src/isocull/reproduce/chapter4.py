@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from isocull.search.culling import cull
-from isocull.study.problem import load_study, parse_study
+from isocull.api import cull
+from isocull.study import load_study, parse_study
 
 from isocull.reproduce.core import Reproduction, optimum_rows, study_path, value_of
 

@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any
 
-from isocull.search.culling import cull
-from isocull.study.problem import parse_study
+from isocull.api import cull
+from isocull.study import parse_study
 
 __all__ = ["Reproduction", "optimum_rows", "study_path", "value_of"]
 

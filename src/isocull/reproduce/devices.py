@@ -30,12 +30,12 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from isocull.search.culling import cull
+from isocull.api import cull
 from isocull.reproduce.core import Reproduction, study_path, value_of
 from isocull.robots.inoue import Inoue
 from isocull.robots.stewart import Stewart
 from isocull.robots.twin_pantograph import TwinPantograph, _P
-from isocull.study.problem import parse_study
+from isocull.study import parse_study
 
 __all__ = ["GEOMETRIES", "REPRODUCTIONS", "NOT_IN_ALL", "semi_dextrous", "orientation_set"]
 

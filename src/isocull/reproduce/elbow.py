@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
+import tempfile
+from pathlib import Path
 
 import numpy as np
 
-from isocull.search.culling import CullingSolver, exhaustive
+from isocull.api import cull, exhaustive, problem_of
 from isocull.engine.indices import condition_number, extreme_singular_values, gii, inverse_condition
 from isocull.robots import PlanarElbow
-from isocull.study.problem import Problem, load_study
+from isocull.study import load_study
 
 from isocull.reproduce.core import Reproduction, study_path
 
@@ -36,19 +38,32 @@ def _fig_3_3() -> Reproduction:
     return rep
 
 
+def _cull_with_snapshots(prob) -> tuple:
+    """The cull of ``prob`` and, after each loop's design sweep, its upper bounds and live designs (Figs 5.3–5.5).
+
+    The front door's :func:`~isocull.api.cull` with a checkpoint written at every progress report
+    (interval 0): the callback reads the state (``ub``, ``alive``) the checkpoint holds when a sweep
+    reports its last chunk, the solver's state at that moment.
+    """
+    snaps: list[tuple[np.ndarray, np.ndarray]] = []
+    with tempfile.TemporaryDirectory() as d:
+        ckpt = Path(d) / "fig-5.2.npz"
+
+        def snap(ev) -> bool:
+            if ev.phase == "sweep" and ev.done == ev.total:
+                with np.load(ckpt, allow_pickle=False) as z:
+                    snaps.append((z["ub"].astype(float), z["alive"].copy()))
+            return False
+
+        res = cull(prob, callback=snap, checkpoint=ckpt, checkpoint_interval=0.0)
+    return res, snaps
+
+
 def _fig_5_2() -> Reproduction:
     rep = Reproduction("fig-5.2", "Minimax culling walk-through of §5.2 (elbow, l2 from (5.23), K = 0.4)")
     study = load_study(study_path("fig-5.2"))
-    prob = Problem.from_study(study)
-    snaps: list[tuple[np.ndarray, np.ndarray]] = []
-
-    def snap(ev) -> bool:
-        if ev.phase == "sweep" and ev.done == ev.total:
-            snaps.append((solver.ub.astype(float), solver.alive.copy()))
-        return False
-
-    solver = CullingSolver(prob, callback=snap)
-    res = solver.run()
+    prob = problem_of(study)
+    res, snaps = _cull_with_snapshots(prob)
     values = np.empty(prob.design.size)
     ex = exhaustive(prob, values_out=values)
     axis = prob.design.axes[0].values
@@ -75,8 +90,6 @@ def _fig_5_2() -> Reproduction:
     rep.report("culling evaluations", res.evaluations)
     rep.report("exhaustive evaluations", ex.evaluations)
     S = np.empty((len(axis), len(x)))
-    from isocull.robots import PlanarElbow
-
     for i, l1 in enumerate(axis):
         rob = PlanarElbow(l1=float(l1), l2=prob.design.decode(i)[0]["l2"])
         S[i] = inverse_condition(np.stack([rob.matrix("jacobian", (xx, 2.0))[0] for xx in x]))

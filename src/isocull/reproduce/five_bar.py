@@ -14,11 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from isocull.search.culling import cull, exhaustive
+from isocull.api import cull, exhaustive
 from isocull.reproduce.core import Reproduction, value_of
 from isocull.result import Result
 from isocull.robots import FiveBar
-from isocull.study.problem import Problem, parse_study
+from isocull.study import Problem, parse_study
 
 HALF_U = {"min": -0.5, "max": 0.5, "step": 0.01, "half": True}
 FULL_U = {"min": -0.5, "max": 0.5, "step": 0.01}

@@ -21,10 +21,10 @@ from collections.abc import Callable
 from functools import lru_cache
 from typing import Any
 
-from isocull.search.culling import cull
+from isocull.api import cull
 from isocull.reproduce.core import Reproduction, study_path, value_of
 from isocull.result import Result
-from isocull.study.problem import parse_study
+from isocull.study import parse_study
 
 GEOMETRY = ("l1", "l2", "l3", "l6")
 PARAMS = (*GEOMETRY, "Q1")

@@ -17,12 +17,10 @@ import tomllib
 from functools import lru_cache
 from typing import Any
 
-import numpy as np
-
-from isocull.search.culling import cull
+from isocull.api import cull, exhaustive
 from isocull.reproduce.core import Reproduction, study_path, value_of
 from isocull.result import Result
-from isocull.study.problem import Problem, parse_study
+from isocull.study import parse_study
 
 THESIS = {"l1": 16.5, "l6": 10.0, "l7": 10.0, "L": 0.7, "eta1": 118.0}  # Table 5.5 (η in degrees)
 THESIS_GII = 0.281
@@ -108,35 +106,38 @@ def results(quick: bool = False) -> dict[str, Any]:
     return out
 
 
-def exhaustive_rate(st: dict, designs: int = 1) -> float:
-    """Measured pairs per second of the engine's exhaustive loop on the first designs of ``st``."""
-    tiny = copy.deepcopy(st)
-    tiny["workspace"]["axes"] = {k: {"value": 0.0 if k != "z" else 25.0} for k in ("x", "y", "z", "roll")}
-    tiny["workspace"]["solid_angle"]["N"] = 1
-    tp = Problem.from_study(parse_study(tiny))
-    tp.kernels.exhaustive(0, 1, tp.ctx, np.empty(1))  # compile or load the loop, not timed
-    p = Problem.from_study(parse_study(st))
-    vals = np.empty(designs)
-    t = time.perf_counter()
-    p.kernels.exhaustive(0, designs, p.ctx, vals)
-    return designs * p.workspace.size / (time.perf_counter() - t)
+def exhaustive_rate(st: dict) -> float:
+    """Measured pairs per second of the engine's exhaustive loop on the first design of ``st``.
+
+    The front door's :func:`~isocull.api.exhaustive` on the sub-study of that one design (every
+    design axis at its first value) and the whole workspace: the search compiles (or loads) and
+    triggers its loop before the timing (:attr:`Result.compile_s`), so its ``wall_s`` is the loop alone.
+    """
+    one = copy.deepcopy(st)
+    for a in one["design"]["axes"].values():
+        a["max"] = a["min"]
+    res = exhaustive(parse_study(one))
+    return res.M / res.wall_s
 
 
 def _deg(o: dict[str, float]) -> dict[str, float]:
     return {k: (round(math.degrees(v), 9) if k == "eta1" else v) for k, v in o.items()}
 
 
-def _table_5_5(quick: bool = False) -> Reproduction:
-    rep = Reproduction("table-5.5", "Stewart platform kinematic optimum and culling effort (Tables 5.5–5.10)")
-    R = results(quick)
-    arb, warm, dbl = R["arbitrary"], R["warm"], R["double"]
-    o = _deg(arb.optimum)
-    why_geometry = (
+def _why_geometry(R: dict[str, Any]) -> str:
+    """Why the optimum's parameters and GII differ from Table 5.5 (the explanation of those rows)."""
+    return (
         "Fig 5.9 is missing. Our reading (the standard hexapod: three leg pairs on the base, the platform the base "
         f"scaled by L and turned by 180°, docs/reproduction-notes.md) gives the thesis's design a GII of "
-        f"{R['thesis_design_gii']:.4f} and its own optimum {arb.value:.4f}; no reading we tried makes the printed design "
-        "optimal (the notes list eleven with their optima), so the optimum's parameters and GII differ while "
-        "N, M, the effort and every qualitative claim are reproduced.")
+        f"{R['thesis_design_gii']:.4f} and its own optimum {R['arbitrary'].value:.4f}; no reading we tried makes the "
+        "printed design optimal (the notes list eleven with their optima), so the optimum's parameters and GII differ "
+        "while N, M, the effort and every qualitative claim are reproduced.")
+
+
+def _optimum_rows(rep: Reproduction, R: dict[str, Any], quick: bool, why: str) -> None:
+    """Table 5.5 (the first rows of the reproduction): N, M, the optimum and its GII, its symmetry."""
+    arb = R["arbitrary"]
+    o = _deg(arb.optimum)
     if not quick:
         rep.row("N: designs (Table 5.8, loop 0)", 13_702_689, arb.N, 0)
         rep.row("M: poses (Table 5.6)", 5_680_584, arb.M, 0)
@@ -147,11 +148,14 @@ def _table_5_5(quick: bool = False) -> Reproduction:
         rep.row("GII of the thesis's design (near-tie check)", THESIS_GII, R["thesis_design_gii"], 0.0005)
         for row in rep.rows[2:]:
             if not row["match"]:
-                row["explanation"] = why_geometry
+                row["explanation"] = why
     rep.row("symmetric optimum: l6 − l7 within one step (thesis: l6 = l7)", 0.0, o["l6"] - o["l7"], STEPS["l6"])
     rep.row("optimum L < 1: platform smaller than the base (thesis 0.7)", 1.0, float(o["L"] < 1.0), 0)
     rep.row("optimum η within 3° of 120° (thesis 118°)", 120.0, o["eta1"], 3.0)
-    # Table 5.8: per-loop effort
+
+
+def _effort_rows(rep: Reproduction, arb: Result) -> None:
+    """Tables 5.8 (per-loop effort) and 5.9 (minimum, maximum and actual evaluations)."""
     rep.row("every design but the optimum culled (Table 5.8 total)", arb.N_feasible - 1, sum(r.culled for r in arb.loops), 0)
     rep.row("a complete workspace search evaluates M poses (Table 5.8)", arb.M,
             max(r.workspace_evaluations for r in arb.loops), 0)
@@ -162,7 +166,6 @@ def _table_5_5(quick: bool = False) -> Reproduction:
                    + ("" if th is None else f"; thesis {th[0]:,} / {th[1]:,} / {th[2]:,} / {th[3]:,}")
                    + ("" if r.complete else "; search truncated (§5.5)"))
     rep.report("Table 5.8: loops", len(arb.loops), f"thesis {len(TABLE_5_8)} (loops 0–5)")
-    # Table 5.9: minimum, maximum and actual evaluations
     n_min = arb.N_feasible - 1
     n_max = 2 * sum(r.present for r in arb.loops)
     rep.report("Table 5.9 minimum design evaluations (each design once)", n_min, f"thesis {TABLE_5_9['minimum'][0]:.3g}")
@@ -171,7 +174,10 @@ def _table_5_5(quick: bool = False) -> Reproduction:
     rep.report("Table 5.9 actual workspace evaluations", arb.workspace_evaluations, f"thesis {TABLE_5_9['actual'][1]:.3g}")
     rep.report("Table 5.9 actual total evaluations", arb.evaluations, f"thesis 4.36e7 = 2.25 (N+M); ours {arb.evaluations / (arb.N + arb.M):.2f} (N+M)")
     rep.row("design evaluations within Table 5.9's [minimum, maximum]", 1.0, float(n_min <= arb.design_evaluations <= n_max), 0)
-    # Table 5.10: sensitivity to the first candidate
+
+
+def _start_rows(rep: Reproduction, R: dict[str, Any]) -> float:
+    """Table 5.10: the effort's sensitivity to the first candidate; returns the mean evaluations of its starts."""
     ev = {k: R[k].evaluations for k in ("arbitrary", "optimum", "farthest")}
     mean = sum(ev.values()) / 3
     th_mean = sum(TABLE_5_10.values()) / 3
@@ -179,10 +185,15 @@ def _table_5_5(quick: bool = False) -> Reproduction:
         rep.report(f"Table 5.10 {k} start: evaluations (% from the mean)", v,
                    f"{100 * (v / mean - 1):+.1f} %; thesis {TABLE_5_10[k]:.3g} ({100 * (TABLE_5_10[k] / th_mean - 1):+.1f} %)")
     rep.row("Table 5.10: starting at the optimum costs least", 1.0, float(ev["optimum"] <= min(ev.values())), 0)
-    same = all(R[k].design_index == arb.design_index for k in ("optimum", "farthest", "warm"))
+    same = all(R[k].design_index == R["arbitrary"].design_index for k in ("optimum", "farthest", "warm"))
     rep.row("Table 5.10: the same optimum from every start", 1.0, float(same), 0)
-    # §5.4: the resolution check at double spacing
-    od = _deg(dbl.optimum)
+    return mean
+
+
+def _resolution_rows(rep: Reproduction, R: dict[str, Any], quick: bool, why: str) -> None:
+    """§5.4: the resolution check at double spacing."""
+    arb, dbl = R["arbitrary"], R["double"]
+    o, od = _deg(arb.optimum), _deg(dbl.optimum)
     if not quick:
         for k, tv in THESIS_DOUBLE.items():
             rep.rows.append({"quantity": f"double spacing: optimum {k}", "thesis": tv, "ours": od[k],
@@ -190,7 +201,7 @@ def _table_5_5(quick: bool = False) -> Reproduction:
         rep.row("double spacing: GII", THESIS_DOUBLE_GII, dbl.value, 0.0005)
         for row in rep.rows[-6:]:
             if not row["match"]:
-                row["explanation"] = why_geometry
+                row["explanation"] = why
         rep.row("double spacing: evaluations (match: within a factor of 3)", THESIS_DOUBLE_EVALS, dbl.evaluations,
                 2 * THESIS_DOUBLE_EVALS)
     change = 100 * abs(dbl.value - arb.value) / arb.value
@@ -201,13 +212,16 @@ def _table_5_5(quick: bool = False) -> Reproduction:
                                        "compares 4–8 × the thesis spacing with 2–4 ×; the full run tests the claim")
     worst = max(abs(od[k] - o[k]) / max(abs(o[k]), 1e-9) for k in THESIS) * 100
     rep.report("largest relative parameter change between the resolutions, %", worst, "thesis: 3 %")
-    # §5.5: a coarse first guess
+
+
+def _cost_rows(rep: Reproduction, R: dict[str, Any], quick: bool, mean: float) -> None:
+    """§5.5's coarse first guess, Table 5.7's last row, and the global search's cost against culling's."""
+    arb, warm = R["arbitrary"], R["warm"]
     net = 100 * (1 - warm.evaluations / mean)
     rep.report("coarse first guess: evaluations including the coarse runs", warm.evaluations,
                f"{warm.evaluations / (warm.N + warm.M):.2f} (N+M); warm start {warm.warm_start_evaluations:,}")
     rep.rows.append({"quantity": "coarse first guess: net effort reduction vs the mean of Table 5.10's starts, % "
                      "(match: a reduction)", "thesis": 9.9, "ours": net, "tolerance": math.inf, "match": bool(net > 0)})
-    # Table 5.7, last row, and the global search's cost
     rep.rows.append({"quantity": "Table 5.7: global : culling (match: within a factor of 3)", "thesis": RATIO_5_7,
                      "ours": float(arb.ratio), "tolerance": 3.0, "match": bool(1 / 3 <= arb.ratio / RATIO_5_7 <= 3)})
     if quick and not rep.rows[-1]["match"]:
@@ -219,16 +233,30 @@ def _table_5_5(quick: bool = False) -> Reproduction:
                f"thesis: over {EXHAUSTIVE_YEARS:,.0f} years on an SGI O2; {arb.N * arb.M:.3g} pairs")
     rep.report("culling wall time, s (arbitrary start)", R["arbitrary_s"], f"thesis: under {CULLING_HOURS:g} hours")
     rep.report("culling wall time, s (coarse first guess, the shipped study)", R["warm_s"], "")
-    rep.notes += [
-        "Workspace (Table 5.6): x ∈ [0, 5] (the jk-plane symmetry), y, z − 25 ∈ [−5, 5] step 0.625 cm; the platform's k "
-        "axis in a 30° cone (App. B, N = 7: 168 samples) combined with a roll of ±30° every 5° (13), as tilt-and-torsion "
-        "angles (isocull.model.orientation). S_T = Diag(1, 1, 1, 12, 12, 12): a torque/force scale factor of 12 cm (4.7).",
-        "'Arbitrary' first candidate: the middle of every axis (5.3). Our engine evaluates a design's second pose only "
-        "if the first did not cull it and stops a candidate's workspace search once it is beaten (§5.5's proposal, "
-        "boundary poses first), so per-loop counts are not the thesis's; the totals are compared instead.",
-        "Coarse first guess (§5.5): the study at double spacing of every parameter and workspace dimension, then the fine "
-        "design grid within one coarse step of its optimum on the same coarse workspace; its evaluations are counted.",
-    ]
+
+
+_NOTES_5_5 = [
+    "Workspace (Table 5.6): x ∈ [0, 5] (the jk-plane symmetry), y, z − 25 ∈ [−5, 5] step 0.625 cm; the platform's k "
+    "axis in a 30° cone (App. B, N = 7: 168 samples) combined with a roll of ±30° every 5° (13), as tilt-and-torsion "
+    "angles (isocull.model.orientation). S_T = Diag(1, 1, 1, 12, 12, 12): a torque/force scale factor of 12 cm (4.7).",
+    "'Arbitrary' first candidate: the middle of every axis (5.3). Our engine evaluates a design's second pose only "
+    "if the first did not cull it and stops a candidate's workspace search once it is beaten (§5.5's proposal, "
+    "boundary poses first), so per-loop counts are not the thesis's; the totals are compared instead.",
+    "Coarse first guess (§5.5): the study at double spacing of every parameter and workspace dimension, then the fine "
+    "design grid within one coarse step of its optimum on the same coarse workspace; its evaluations are counted.",
+]
+
+
+def _table_5_5(quick: bool = False) -> Reproduction:
+    rep = Reproduction("table-5.5", "Stewart platform kinematic optimum and culling effort (Tables 5.5–5.10)")
+    R = results(quick)
+    why = _why_geometry(R)
+    _optimum_rows(rep, R, quick, why)
+    _effort_rows(rep, R["arbitrary"])
+    mean = _start_rows(rep, R)
+    _resolution_rows(rep, R, quick, why)
+    _cost_rows(rep, R, quick, mean)
+    rep.notes += _NOTES_5_5
     if quick:
         rep.notes.append("quick: design steps 2, 2, 2 cm, 0.2, 4° and the workspace at double spacing (N = 36,000); "
                          "leaves out the thesis-value rows of the full study (N, M, the optimum and its GII).")

@@ -120,10 +120,10 @@ def register(cls: type) -> type:
 
 
 def _stamp(cls: type) -> None:
-    from isocull._numba.cache import stamp_kernel
+    from isocull._numba.compat import is_compiled, stamp_kernel
 
     for spec in cls.matrices.values():
-        if not spec.kernel.overloads:  # not compiled yet: cache it stamped with the sources it depends on
+        if not is_compiled(spec.kernel):  # not compiled yet: cache it stamped with the sources it depends on
             stamp_kernel(spec.kernel)
 
 

@@ -35,8 +35,8 @@ from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from numba import types as nbtypes
 
+from isocull._numba.shape import KERNEL_SIGNATURE
 from isocull.errors import StudyError
 from isocull.model.expressions import evaluate
 
@@ -45,10 +45,10 @@ __all__ = ["KERNEL_SIGNATURE", "MAX_DIM", "MatrixSpec", "Robot", "RobotBase", "c
 #: The largest design matrix (rows and columns) a robot may declare; the engine's scratch matrices are this size.
 MAX_DIM = 8
 
-#: The type of every robot matrix kernel, ``kernel(p, x, out) -> distance``: p the parameter vector, x the pose
-#: (with its ``pose_extra`` columns), out a MAX_DIM × MAX_DIM matrix whose leading rows × cols block it fills;
-#: it returns 0.0 where the pose is reachable, else a distance > 0 to the reachable set.
-KERNEL_SIGNATURE = nbtypes.float64(nbtypes.float64[::1], nbtypes.float64[::1], nbtypes.float64[:, ::1])
+#: KERNEL_SIGNATURE (from :mod:`isocull._numba.shape`) is the type of every robot matrix kernel,
+#: ``kernel(p, x, out) -> distance``: p the parameter vector, x the pose (with its ``pose_extra`` columns), out a
+#: MAX_DIM × MAX_DIM matrix whose leading rows × cols block it fills; it returns 0.0 where the pose is
+#: reachable, else a distance > 0 to the reachable set.
 
 
 def cos_sin(*angles: str) -> dict[str, str]:

@@ -35,13 +35,12 @@ from typing import Any, ClassVar
 import numpy as np
 
 from isocull.errors import CheckpointError
-from isocull.engine.kernels import precompile, tasks_needed
+from isocull.engine import Engine, tasks_needed
+from isocull.model.rules import IndexKind, design_value
 from isocull.result import LoopRow, Result, Status
-from isocull.study.problem import Problem, Study
+from isocull.study import Problem
 
-__all__ = ["CullingSolver", "Progress", "cull", "exhaustive", "solve"]
-
-INDEX_NAMES = {0: "gii", 1: "inverse-condition", 2: "inertia"}
+__all__ = ["Callback", "CullingSolver", "Progress", "index_label"]
 
 
 @dataclass(frozen=True)
@@ -59,21 +58,25 @@ class Progress:
 Callback = Callable[[Progress], bool | None]
 
 
-def _compile_time(problem: Problem) -> float:
-    """Compile (or load) the culling tasks (:func:`isocull.engine.kernels.precompile`: those not cached yet in
+def index_label(problem: Problem) -> str:
+    """The index's name in a Result: the study's, with '' for s'' (5.29)."""
+    return IndexKind(problem.index_kind).label + ("''" if problem.study.augmented else "")
+
+
+def compile_time(engine: Engine) -> float:
+    """Compile (or load) the culling tasks (:func:`isocull.engine.plan.precompile`: those not cached yet in
     parallel processes) and trigger each with a tiny call; return the seconds it took (≈ 0 if cached)."""
-    k = problem.kernels
     t0 = time.perf_counter()
-    constrained = bool(problem.design.constraints)  # without constraints the feasibility task never runs
-    precompile(tasks_needed(constrained), problem.ctx)
+    constrained = bool(engine.problem.design.constraints)  # without constraints the feasibility task never runs
+    engine.precompile(tasks_needed(constrained))
     alive = np.zeros(1, dtype=np.uint8)
     if constrained:
-        k.init_alive(0, 1, problem.ctx, alive)
-    k.ws_search(0, problem.ctx, math.inf, -1, True, 1)  # stops after one pose: nothing beats ŝ = inf
+        engine.init_alive(0, 1, alive)
+    engine.ws_search(0, math.inf, -1, True, 1)  # stops after one pose: nothing beats ŝ = inf
     ub = np.full(1, np.inf, dtype=np.float32)
     lb = np.zeros(1, dtype=np.float32)
     alive[0] = 1
-    k.design_sweep(0, 1, problem.ctx, ub, lb, alive, 0, -1, -math.inf, -1)
+    engine.design_sweep(0, 1, ub, lb, alive, 0, -1, -math.inf, -1)
     return time.perf_counter() - t0
 
 
@@ -97,12 +100,6 @@ def _warm_start(p: Problem) -> tuple[int, int]:
         if local.design_index >= 0 and local.value >= coarse.value:
             best = local.optimum
     return p.design.index_of(best), evals
-
-
-def _value_of(problem: Problem, lo: float, hi: float) -> float:
-    if problem.is_gii:
-        return lo / hi if (lo > 0.0 and hi > 0.0) else 0.0
-    return lo
 
 
 @dataclass
@@ -215,6 +212,7 @@ class CullingSolver:
         callback: Callback | None = None,
     ):
         self.p = problem
+        self.engine = Engine(problem)
         self.checkpoint = Path(checkpoint) if checkpoint is not None else None
         self.interval = checkpoint_interval
         self.callback = callback
@@ -301,16 +299,16 @@ class CullingSolver:
 
     def _compile(self) -> float:
         """Seconds spent compiling the engine loops (about 0 when they load from the disk cache)."""
-        return _compile_time(self.p)
+        return compile_time(self.engine)
 
     def _initial_candidate(self) -> None:
         """Mark the designs meeting the constraints alive, then choose p₀ (:meth:`_choose_first`)."""
-        p, st, k = self.p, self.st, self.p.kernels
+        p, st, k = self.p, self.st, self.engine
         chunk = p.study.search.chunk
         while st.init_pos < self.N:
             end = min(self.N, st.init_pos + chunk)
             if p.design.constraints:
-                cnt, first = k.init_alive(st.init_pos, end, p.ctx, self.alive)
+                cnt, first = k.init_alive(st.init_pos, end, self.alive)
             else:  # no constraint: every design is feasible, nothing to decode
                 self.alive[st.init_pos:end] = 1
                 cnt, first = end - st.init_pos, st.init_pos
@@ -346,7 +344,7 @@ class CullingSolver:
         """
         p, st = self.p, self.st
         inc = st.incumbent
-        ws = p.kernels.ws_search(st.candidate, p.ctx, inc.value, inc.index, p.study.search.truncate, p.study.search.block)
+        ws = self.engine.ws_search(st.candidate, inc.value, inc.index, p.study.search.truncate, p.study.search.block)
         for d in self._searched(*ws):
             self.alive[d] = 0
         self._progress("workspace", st.loop, st.loop)
@@ -362,7 +360,7 @@ class CullingSolver:
         st.workspace_evaluations += int(ev)
         st.unreachable += int(nu)
         st.nonfinite += int(nn)
-        value = _value_of(p, lo, hi)
+        value = float(design_value.py_func(p.index_kind, lo, hi))
         present = st.feasible - sum(r["culled"] for r in st.loops)
         removed = []
         if complete and (value > inc.value or (value == inc.value and cand < inc.index) or inc.index < 0):
@@ -384,12 +382,12 @@ class CullingSolver:
         Each design's bound is pushed down and the design culled once it falls below ŝ; the
         live design with the best bound is the next candidate p_{i+1}; none left: done.
         """
-        p, st, k = self.p, self.st, self.p.kernels
+        p, st, k = self.p, self.st, self.engine
         sw, chunk = st.sweep, p.study.search.chunk
         while sw.pos < self.N:
             end = min(self.N, sw.pos + chunk)
             _present, *part = k.design_sweep(
-                sw.pos, end, p.ctx, self.ub, self.lb, self.alive, st.x_a, st.x_b, st.incumbent.value, st.incumbent.index
+                sw.pos, end, self.ub, self.lb, self.alive, st.x_a, st.x_b, st.incumbent.value, st.incumbent.index
             )
             self._swept(*part)
             sw.pos = end
@@ -438,7 +436,7 @@ class CullingSolver:
             status=status,
             message=message,
             method="culling",
-            index=INDEX_NAMES[p.index_kind] + ("''" if p.study.augmented else ""),
+            index=index_label(p),
             design_index=inc.index,
             optimum=p.design_values(inc.index) if ok else {},
             value=float(inc.value) if ok else math.nan,
@@ -460,83 +458,3 @@ class CullingSolver:
             compile_s=compile_s,
             on_boundary=p.design.on_boundary(inc.index) if ok else (),
         )
-
-
-def exhaustive(problem: Problem, *, chunk: int = 1 << 16, callback: Callback | None = None, values_out: np.ndarray | None = None) -> Result:
-    """Global search: every feasible design at every pose (the baseline of Table 5.7).
-
-    Args:
-        values_out: optional float64 array of length N receiving every design's value
-            (NaN for infeasible designs), e.g. for plots like Fig 5.5.
-    """
-    p, k, ctx = problem, problem.kernels, problem.ctx
-    N, M = p.design.size, p.workspace.size
-    t0 = time.perf_counter()
-    vals = np.empty(1)
-    k.exhaustive(0, 1, ctx, vals)
-    compile_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    best, bidx = -math.inf, -1
-    evals = nu = nn = feas = 0
-    buf = np.empty(min(chunk, N))
-    for start in range(0, N, chunk):
-        end = min(N, start + chunk)
-        v = buf[: end - start]
-        e, u, f, ok = k.exhaustive(start, end, ctx, v)
-        evals += int(e)
-        nu += int(u)
-        nn += int(f)
-        feas += int(ok)
-        if values_out is not None:
-            values_out[start:end] = v
-        fin = np.where(np.isnan(v), -np.inf, v)
-        if ok:
-            j = int(np.argmax(fin))  # first maximum = smallest index among ties
-            if fin[j] > best:
-                best, bidx = float(fin[j]), start + j
-        if callback is not None and callback(Progress("exhaustive", 0, end, N, best, feas)):
-            break
-    wall = time.perf_counter() - t0
-    name = INDEX_NAMES[p.index_kind] + ("''" if p.study.augmented else "")
-    if bidx < 0:
-        return Result(Status.INFEASIBLE, "no design satisfies the constraints", "exhaustive", name, -1, {}, math.nan,
-                      None, None, None, None, N, 0, M, evals, 0, evals, nu, nn, wall_s=wall, compile_s=compile_s)
-    lo, ilo, hi, ihi, *_ = k.ws_search(bidx, ctx, -math.inf, -1, False, 4096)
-    msg = "global optimum of the discrete design space (exhaustive search)"
-    if best <= 0:
-        msg += "; every design is singular or unreachable somewhere in the workspace (value 0 or below)"
-    return Result(
-        Status.OPTIMAL, msg, "exhaustive", name, bidx, p.design_values(bidx), best,
-        p.pose(int(ilo)), p.pose(int(ihi)) if p.is_gii else None,
-        float(lo) if p.is_gii else None, float(hi) if p.is_gii else None,
-        N, feas, M, evals, 0, evals, nu, nn, wall_s=wall, compile_s=compile_s, on_boundary=p.design.on_boundary(bidx),
-    )
-
-
-def cull(study: Study | Problem, *, callback: Callback | None = None, checkpoint: str | Path | None = None,
-         checkpoint_interval: float = 30.0, backend: str = "local", address: str | None = None,
-         workers: int | None = None) -> Result:
-    """Front door: certified optimum of a study by the culling algorithm.
-
-    ``backend="ray"`` shards the designs over ``workers`` Ray actors on the cluster at ``address``
-    (:func:`isocull.search.ray.cull_problem`; ``checkpoint`` is then a directory); same result.
-    """
-    problem = study if isinstance(study, Problem) else Problem.from_study(study)
-    if backend != "local" or address is not None or workers is not None:
-        from isocull.search.ray import cull_problem
-
-        return cull_problem(problem, backend, address, workers, callback, checkpoint, checkpoint_interval)
-    return CullingSolver(problem, checkpoint=checkpoint, checkpoint_interval=checkpoint_interval, callback=callback).run()
-
-
-def solve(study: Study | Problem, **kw: Any) -> Result:
-    """Run the study's own method (``culling`` or ``exhaustive``)."""
-    problem = study if isinstance(study, Problem) else Problem.from_study(study)
-    if problem.study.method == "exhaustive":
-        return exhaustive(problem, callback=kw.get("callback"))
-    return cull(problem, **kw)
-
-
-def result_rows(res: Result) -> list[dict[str, Any]]:
-    """Per-loop rows as plain dicts (Table 5.8 layout)."""
-    return [asdict(r) for r in res.loops]

@@ -30,10 +30,8 @@ it, with any number of workers. On a multi-node cluster the directory must be sh
 
 from __future__ import annotations
 
-import argparse
 import bisect
 import json
-import math
 import os
 import pickle
 import re
@@ -46,17 +44,16 @@ from typing import Any
 
 import numpy as np
 
-from isocull.search.culling import Callback, CullingSolver, SolverState, _compile_time
+from isocull.engine import Engine
+from isocull.model.rules import WS_START, early_value, merge_extremes, worse
+from isocull.search.culling import Callback, CullingSolver, SolverState, compile_time
 from isocull.errors import CheckpointError, IsocullError, StudyError
-from isocull.engine.kernels import WS_START, ratio_bound, worse
 from isocull.result import Result
 from isocull.robots import known_robots
-from isocull.study.problem import Problem, Study
+from isocull.study import Problem, Study
 
-__all__ = ["BACKENDS", "RaySolver", "STATS", "actor_pool", "add_backend_options", "bench_ray", "combine_extremes",
-           "cull_problem", "shard_layout"]
+__all__ = ["RaySolver", "STATS", "actor_pool", "shard_layout"]
 
-BACKENDS = ("local", "ray")
 STATE_FILE = "driver.json"
 FORMAT = 1
 #: Per-loop figures of :attr:`RaySolver.stats` (seconds: wall of the rounds, slowest actor per round
@@ -105,21 +102,6 @@ def actor_pool(workers: int, cpus: float | None = None) -> list[Any]:
     return [remote.remote() for _ in range(workers)]
 
 
-def combine_extremes(ext: tuple, part: tuple, gii: bool) -> tuple:
-    """The extremes (lo, i_lo, far, hi, i_hi) of (5.4) over two sets of poses, from each set's.
-
-    x̲ is the least (σ_min, −distance, pose) and x̃ (GII) the least (−σ_max, pose): minima of
-    total orders, so the searches of any pose ranges combine in any order to the whole search.
-    """
-    lo, ilo, far, hi, ihi = ext
-    plo, pilo, pfar, phi, pihi = part
-    if plo < lo or (plo == lo and (pfar < far or (pfar == far and pilo < ilo))):
-        lo, ilo, far = plo, pilo, pfar
-    if gii and (phi > hi or (phi == hi and pihi < ihi)):
-        hi, ihi = phi, pihi
-    return lo, ilo, far, hi, ihi
-
-
 def _shard_file(directory: Path, a: int, b: int, tag: int) -> Path:
     return directory / f"shard-{a}-{b}-loop{tag}.npz"
 
@@ -144,7 +126,8 @@ class _Shard:
         if robot is not None and robot.name not in known_robots():
             register(robot)  # a robot registered in the driver's process only
         self.p = Problem.from_study(study)
-        compile_s = _compile_time(self.p)
+        self.engine = Engine(self.p)
+        compile_s = compile_time(self.engine)
         self.a, self.b, self.dir = a, b, Path(directory)
         self.ub = np.full(b - a, np.inf, dtype=np.float32)
         self.lb = np.zeros(b - a if self.p.is_gii else 1, dtype=np.float32)
@@ -157,7 +140,7 @@ class _Shard:
         """P₀ of the shard: the designs meeting the constraints (5.3); then its loop-0 checkpoint."""
         t0 = time.perf_counter()
         if self.p.design.constraints:
-            cnt, first = self.p.kernels.init_alive(self.a, self.b, self.p.ctx, self.alive, self.a)
+            cnt, first = self.engine.init_alive(self.a, self.b, self.alive, self.a)
         else:
             self.alive[:] = 1
             cnt, first = self.b - self.a, self.a
@@ -169,7 +152,7 @@ class _Shard:
     def search(self, d: int, first: int, last: int, block: int, extremes: tuple) -> tuple[tuple, float, float]:
         """Search positions [first, last) of design d's workspace (part of (5.4)/(5.16))."""
         t0 = time.perf_counter()
-        lo, ilo, far, hi, ihi, ev, nu, nn, _ = self.p.kernels.ws_range(d, self.p.ctx, first, last, block, extremes=extremes)
+        lo, ilo, far, hi, ihi, ev, nu, nn, _ = self.engine.ws_range(d, first, last, block, extremes=extremes)
         part = (float(lo), int(ilo), float(far), float(hi), int(ihi), int(ev), int(nu), int(nn))
         return part, time.perf_counter() - t0, 0.0
 
@@ -178,8 +161,8 @@ class _Shard:
         t0 = time.perf_counter()
         for d in kills:
             self.alive[d - self.a] = 0
-        _present, cul, ev, best, bidx, nu, nn = self.p.kernels.design_sweep(
-            self.a, self.b, self.p.ctx, self.ub, self.lb, self.alive, xa, xb, s_hat, inc, self.a)
+        _present, cul, ev, best, bidx, nu, nn = self.engine.design_sweep(
+            self.a, self.b, self.ub, self.lb, self.alive, xa, xb, s_hat, inc, self.a)
         part = (int(cul), int(ev), float(best), int(bidx), int(nu), int(nn))
         return part, time.perf_counter() - t0, self._save(tag)
 
@@ -442,12 +425,11 @@ class RaySolver(CullingSolver):
             cuts = [start + (end - start) * j // n for j in range(n + 1)]
             ext = (lo, ilo, far, hi, ihi)
             for part in self._round("search", [(j, (d, cuts[j], cuts[j + 1], block, ext)) for j in range(n)]):
-                lo, ilo, far, hi, ihi = combine_extremes((lo, ilo, far, hi, ihi), part[:5], gii)
+                lo, ilo, far, hi, ihi = merge_extremes((lo, ilo, far, hi, ihi), part[:5], gii)
                 ev, nu, nn = ev + part[5], nu + part[6], nn + part[7]
             start = end
             if early and start < M:
-                val = lo if not gii else (ratio_bound(lo, hi) if hi > 0.0 else (0.0 if lo <= 0.0 else math.inf))
-                if worse(val, d, s_hat, inc):
+                if worse.py_func(early_value(self.p.index_kind, lo, hi), d, s_hat, inc):
                     return lo, ilo, hi, ihi, ev, nu, nn, False
         return lo, ilo, hi, ihi, ev, nu, nn, True
 
@@ -467,66 +449,3 @@ class RaySolver(CullingSolver):
         self._commit()
         self._close_stats(st.loop - 1)
         self._progress("sweep", self.N, self.N)
-
-
-def cull_problem(problem: Problem | Study, backend: str = "local", address: str | None = None,
-                 workers: int | None = None, callback: Callback | None = None, checkpoint: str | Path | None = None,
-                 checkpoint_interval: float = 30.0) -> Result:
-    """The culling optimum (§5.2) on the chosen backend: the single entry of ``isocull run``.
-
-    Args:
-        problem: a :class:`Problem` (or a :class:`Study`); culling runs whatever its method.
-        backend: ``"local"`` (:class:`CullingSolver`, checkpoint = a file) or ``"ray"``
-            (:class:`RaySolver`, checkpoint = a directory).
-        address, workers: the Ray cluster and the number of shards (ray only).
-        callback: receives :class:`~isocull.search.culling.Progress`; returning True stops the run.
-        checkpoint_interval: seconds between local checkpoints (ray commits every loop).
-
-    Raises:
-        StudyError: an unknown backend, workers < 1, ray options with the local backend, or
-            ``backend="ray"`` without ray installed.
-    """
-    if backend not in BACKENDS:
-        raise StudyError("backend", backend, "unknown backend; known: " + ", ".join(BACKENDS))
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise StudyError("workers", workers, "must be an integer ≥ 1")
-    problem = problem if isinstance(problem, Problem) else Problem.from_study(problem)
-    if backend == "local":
-        for name, value in (("address", address), ("workers", workers)):
-            if value is not None:
-                raise StudyError(name, value, "applies to the ray backend only (--backend ray)")
-        return CullingSolver(problem, checkpoint=checkpoint, checkpoint_interval=checkpoint_interval,
-                             callback=callback).run()
-    return RaySolver(problem, workers=workers, address=address, checkpoint=checkpoint, callback=callback).run()
-
-
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be ≥ 1, got {value}")
-    return value
-
-
-def add_backend_options(parser: argparse.ArgumentParser) -> None:
-    """Add ``--backend {local,ray}``, ``--address`` and ``--workers K`` to the ``run`` subparser.
-
-    ``parser`` is the top-level parser (its ``run`` subcommand gets the options) or the ``run``
-    subparser itself.
-    """
-    run = parser
-    for action in parser._actions:  # noqa: SLF001 - argparse has no public accessor for subparsers
-        if isinstance(action, argparse._SubParsersAction) and "run" in action.choices:  # noqa: SLF001
-            run = action.choices["run"]
-    run.add_argument("--backend", choices=BACKENDS, default="local",
-                     help="local: this process; ray: design shards on Ray actors (needs isocull[ray])")
-    run.add_argument("--address", metavar="ADDR",
-                     help='Ray cluster: "auto" or HOST:PORT (default: start Ray on this machine)')
-    run.add_argument("--workers", type=_positive_int, metavar="K",
-                     help="Ray actors, one contiguous design shard each (default: one per node)")
-
-
-def bench_ray(study: str = "rr-mass-fine", workers: tuple[int, ...] = (1, 2), **kw: Any) -> dict[str, Any]:
-    """Wall time, messages and a speed-up model of the ray backend (:func:`isocull.bench.ray.bench_ray`)."""
-    from isocull.bench.ray import bench_ray as bench
-
-    return bench(study, workers, **kw)

@@ -1,193 +1,33 @@
-"""Study files: parse and validate a TOML study into a :class:`Problem` the engine can run.
+"""The :class:`Problem` a search runs, built from a :class:`~isocull.study.schema.Study`.
 
-A study names the robot and its fixed parameters, the design space, the workspace,
-the scaling, the matrix and index, and the method. Every error is reported with its
-dotted path and value (pydantic collects them all); see ``README.md`` for the format.
+:meth:`Problem.from_study` resolves the robot and its matrix, then builds the parts one builder each:
+the parameter vector and design space (:func:`design_space`), the workspace (:func:`workspace_of`),
+the normalization (:func:`normalization_of`, §4.2/§4.4), and compiles and checks the robot's matrix
+kernel (:func:`compiled_kernel`). A Problem is a plain description: the engine
+(:class:`isocull.engine.Engine`) is bound to it by the search that runs it.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
-import tomllib
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from isocull.model.designspace import Axis, DesignSpace
 from isocull.errors import ShapeError, StudyError
+from isocull.model.designspace import DesignSpace
 from isocull.model.expressions import names_read
-from isocull.engine.kernels import (FRAME_BASE, FRAME_PLANAR, FRAME_SPATIAL, INDEX_GII, INDEX_INERTIA, INDEX_INVCOND, Kernels,
-                             build_kernels)
-from isocull.robots import get_robot, is_file_robot
-from isocull.model.scaling import Convention, task_matrix, task_scaling
+from isocull.model.hand import task_preset
+from isocull.model.rules import IndexKind
+from isocull.model.scaling import (FRAME_BASE, FRAME_PLANAR, FRAME_SPATIAL, Convention, Normalization, task_matrix,
+                                   task_scaling)
 from isocull.model.workspace import Workspace, choose_tip_samples, rotational_sample_target, solid_angle_samples
+from isocull.robots import get_robot
+from isocull.robots.base import KERNEL_SIGNATURE, MAX_DIM
+from isocull.study.schema import ScalingSpec, Study
 
-__all__ = ["Problem", "Study", "StudyValidationError", "load_study", "parse_study"]
-
-INDEX_KINDS = {"gii": INDEX_GII, "inverse-condition": INDEX_INVCOND, "inertia": INDEX_INERTIA}
-
-
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
-
-
-class AxisSpec(_Model):
-    """One axis: ``{min, max, step}``, ``{values}`` or ``{value}`` (workspace only)."""
-
-    min: float | None = None
-    max: float | None = None
-    step: float | None = None
-    values: list[float] | None = None
-    value: float | None = None
-    half: bool = False
-    deg: bool = False  # the numbers are degrees; the engine sees radians
-
-
-    @model_validator(mode="after")
-    def _one_form(self) -> "AxisSpec":
-        rng = [self.min is not None, self.max is not None, self.step is not None]
-        forms = int(all(rng)) + int(self.values is not None) + int(self.value is not None)
-        if any(rng) and not all(rng):
-            raise ValueError("a range needs all of min, max and step")
-        if forms != 1:
-            raise ValueError("give exactly one of {min, max, step}, values, or value")
-        if all(rng):
-            if self.step <= 0:  # type: ignore[operator]
-                raise ValueError(f"step must be > 0, got {self.step}")
-            if self.min > self.max:  # type: ignore[operator]
-                raise ValueError(f"min ({self.min}) must be ≤ max ({self.max})")
-        if self.values is not None and len(self.values) == 0:
-            raise ValueError("values must not be empty")
-        return self
-
-    def as_dict(self) -> dict[str, Any]:
-        """The spec in radians (``deg`` applied), without unset keys."""
-        d = {k: v for k, v in self.model_dump().items() if v is not None and k != "deg"}
-        if self.deg:
-            for k in ("min", "max", "step", "value"):
-                if k in d:
-                    d[k] = math.radians(d[k])
-            if "values" in d:
-                d["values"] = [math.radians(v) for v in d["values"]]
-        return d
-
-    def axis(self, name: str) -> Axis:
-        """The design axis this spec describes (radians if ``deg``)."""
-        d = self.as_dict()
-        if self.values is None:
-            return Axis.range(name, d["min"], d["max"], d["step"])
-        return Axis.of(name, d["values"])
-
-
-class DesignSpec(_Model):
-    axes: dict[str, AxisSpec] = Field(min_length=1)
-    derived: dict[str, str] = {}
-    constraints: list[str] = []
-    initial: dict[str, float] | None = None
-
-
-class SolidAngleSpec(_Model):
-    """Uniform (tip, sweep) sampling of a cone of half-angle ``tip_max_deg`` (B.2)."""
-
-    tip: str
-    sweep: str
-    tip_max_deg: float = Field(gt=0, le=180)
-    N: int | None = Field(default=None, ge=1, le=1000)
-
-
-class WorkspaceSpec(_Model):
-    axes: dict[str, AxisSpec] = {}
-    solid_angle: SolidAngleSpec | None = None
-
-
-class ScalingSpec(_Model):
-    """S'_T (``task``), S'_R (``task_rotation_deg`` or ``task_rotation``) and S_J (``joint``)."""
-
-    convention: Literal["parallel", "mass", "serial", "velocity"] | None = None
-    task: list[float] | str | None = None  # or a preset name of isocull.model.hand, e.g. "hand-force"
-    task_rotation_deg: float = 0.0
-    task_rotation: list[list[float]] | None = None
-    task_frame: Literal["base", "end-effector"] = "base"
-    frame_angle: str | None = None
-    frame_angles: list[str] | None = None  # spatial: the (tip, sweep, roll) pose coordinates of (B.1)
-    joint: list[float | str] | None = None
-
-
-class SearchSpec(_Model):
-    truncate: bool = True
-    certificates: bool = True  # decide threshold tests by Cholesky certificates where they suffice
-    warm_start: int = Field(default=1, ge=1, le=1000)
-    warm_start_workspace: int = Field(default=1, ge=1, le=1000)  # the pre-run's workspace stride too
-    block: int = Field(default=4096, ge=1, le=1 << 22)
-    chunk: int = Field(default=1 << 22, ge=1)
-
-
-class Study(_Model):
-    name: str = "study"
-    description: str = ""
-    robot: str
-    matrix: str
-    index: Literal["gii", "inverse-condition", "inertia"] = "gii"
-    augmented: bool = False
-    method: Literal["culling", "exhaustive"] = "culling"
-    robot_parameters: dict[str, float] = {}
-    design: DesignSpec
-    workspace: WorkspaceSpec
-    scaling: ScalingSpec = ScalingSpec()
-    search: SearchSpec = SearchSpec()
-
-    def coarse(self, stride: int, workspace_stride: int = 1, around: dict[str, float] | None = None,
-               radius: int = 0) -> "Study":
-        """The same study on every ``stride``-th value of each design axis (for a warm start).
-
-        With ``workspace_stride`` > 1 the workspace is coarsened too, as in §5.5's "double the
-        sample spacing of every parameter and workspace dimension": every k-th value of each
-        box axis (its last value kept, so the workspace keeps its extent) and 1/k of the
-        solid angle's rings. With ``around`` (named axis values, e.g. a coarse optimum), each
-        axis keeps only its values within ``radius`` grid steps of the given value.
-        """
-        d = self.model_dump()
-        for name, a in self.design.axes.items():
-            vals = a.axis(name).values
-            if around is not None:  # the values within ``radius`` grid steps of ``around``
-                i = int(np.argmin(np.abs(vals - around[name])))
-                vals = vals[max(0, i - radius): i + radius + 1]
-            d["design"]["axes"][name] = {"values": [float(v) for v in vals[::stride]]}
-        if workspace_stride > 1:
-            for name, a in self.workspace.axes.items():
-                vals = Workspace.axis_values(f"workspace.axes.{name}", a.as_dict())
-                keep = list(vals[::workspace_stride]) + ([vals[-1]] if (len(vals) - 1) % workspace_stride else [])
-                d["workspace"]["axes"][name] = {"values": [float(v) for v in keep]}
-            sa = d["workspace"]["solid_angle"]
-            if sa is not None and sa.get("N") is not None:
-                sa["N"] = max(1, round(sa["N"] / workspace_stride))
-        d["design"]["initial"] = None
-        d["search"]["warm_start"] = 1
-        d["search"]["warm_start_workspace"] = 1
-        return parse_study(d)
-
-    def fingerprint(self) -> str:
-        """Hash of everything that determines the result (not the method's tuning)."""
-        d = self.model_dump(exclude={"search": {"chunk", "certificates"}, "name": True, "description": True})
-        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
-
-
-class StudyValidationError(StudyError):
-    """All validation errors of a study at once, one ``path = value: reason`` per line."""
-
-    def __init__(self, errors: list[tuple[str, Any, str]]):
-        self.errors = errors
-        f, v, r = errors[0]
-        StudyError.__init__(self, f, v, r)
-        self.args = ("\n".join(f"{f} = {v!r}: {r}" for f, v, r in errors),)
-
-    def __str__(self) -> str:
-        return self.args[0]
+__all__ = ["Problem", "compiled_kernel", "design_space", "normalization_of", "workspace_of"]
 
 
 def _frame_columns(sc: ScalingSpec, robot: type, task_dim: int) -> tuple[int, int]:
@@ -217,45 +57,9 @@ def _names_used(expressions: Any, constraints: Any) -> set[str]:
     return out
 
 
-def parse_study(data: dict[str, Any]) -> Study:
-    """Validate a study given as a dict (e.g. parsed TOML)."""
-    try:
-        return Study.model_validate(data)
-    except ValidationError as exc:
-        errs = []
-        for e in exc.errors():
-            path = ".".join(str(p) for p in e["loc"]) or "study"
-            msg = e["msg"]
-            if e["type"] == "extra_forbidden":
-                msg = "unknown key"
-            errs.append((path, e.get("input"), msg))
-        raise StudyValidationError(errs) from None
-
-
-def load_study(path: str | Path) -> Study:
-    """Read and validate a TOML study file."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise StudyError("study file", str(p), exc.strerror or "cannot be read") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError("study file", str(p), f"not valid TOML: {exc}") from None
-    robot = data.get("robot")
-    if isinstance(robot, str) and is_file_robot(robot):  # a robot file is relative to the study file
-        path, _, cls = robot.rpartition(":")
-        if not Path(path).expanduser().is_absolute():
-            data["robot"] = f"{(p.parent / path).resolve()}:{cls}"
-    return parse_study(data)
-
-
 def _check_kernel(study: Study, spec, design: DesignSpace, workspace: Workspace, initial: int, poses: int = 16) -> None:
     """Run the matrix kernel on the first candidate at a few poses: it must return a number ≥ 0
     (or inf), must not raise, and must write nothing outside its declared rows × cols."""
-    from isocull.engine.svd import MAX_DIM
-
     p = design.template.copy()
     for a, i in zip(design.axes, design.unravel(initial)):
         p[design.slots[a.name]] = a.values[i]
@@ -280,24 +84,36 @@ def _check_kernel(study: Study, spec, design: DesignSpace, workspace: Workspace,
             raise StudyError("robot", study.robot, f"{where} wrote out[{i}, {k}], outside its declared {m}×{n} matrix")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Problem:
-    """Everything the engine needs, built once from a study."""
+    """Everything a search needs, built once from a study (:meth:`from_study`).
+
+    Attributes:
+        study: the validated study.
+        robot: the robot class.
+        design: the design space (axes, derived parameters, constraints).
+        workspace: the poses.
+        index_kind: the index (:class:`~isocull.model.rules.IndexKind`).
+        rows, cols: the design matrix's shape.
+        initial: the first candidate's design index (5.3).
+        kernel: the robot's compiled matrix kernel (:data:`~isocull.robots.base.KERNEL_SIGNATURE`).
+        normalization: how the matrix is normalized (§4.2).
+    """
 
     study: Study
     robot: type
     design: DesignSpace
     workspace: Workspace
-    index_kind: int
+    index_kind: IndexKind
     rows: int
     cols: int
-    ctx: tuple
     initial: int
-    kernels: Kernels
+    kernel: Any
+    normalization: Normalization
 
     @property
     def is_gii(self) -> bool:
-        return self.index_kind == INDEX_GII
+        return self.index_kind == IndexKind.GII
 
     def pose(self, i: int) -> dict[str, float] | None:
         if i < 0:
@@ -313,155 +129,210 @@ class Problem:
 
     @classmethod
     def from_study(cls, study: Study) -> "Problem":
+        """Build the problem of a study; a :class:`~isocull.errors.StudyError` names the first bad field."""
         robot = get_robot(study.robot)
         spec = robot.spec(study.matrix)
-        m, n = spec.rows, spec.cols
-        sc = study.scaling
-        conv = Convention.parse(sc.convention or spec.convention)
-        joint_dim, task_dim = (n, m) if conv == Convention.SERIAL else (m, n)
-
-        # parameter vector: robot parameters, the robot's own derived values (parameter_extra), then
-        # scaling design variables
-        extra = dict(getattr(robot, "parameter_extra", {}))
-        for where, names in (("design.axes", study.design.axes), ("design.derived", study.design.derived),
-                             ("robot_parameters", study.robot_parameters)):
-            for name in names:
-                if name in extra:
-                    raise StudyError(f"{where}.{name}", name,
-                                     f"is computed by {robot.name} itself (parameter_extra: {extra[name]!r})")
-        params = [*robot.parameters, *extra]
-        joint = list(sc.joint) if sc.joint is not None else [1.0] * joint_dim
-        if len(joint) != joint_dim:
-            raise ShapeError("scaling.joint", (len(joint),), f"({joint_dim},): one entry per {'joint' if conv != Convention.MASS else 'force'} axis of the {m}×{n} {study.matrix}")
-        for j, v in enumerate(joint):
-            if isinstance(v, str):
-                if v in robot.parameters or v in extra:
-                    raise StudyError(f"scaling.joint[{j}]", v, "names a robot parameter; use a new variable name")
-                if v not in params:
-                    params.append(v)
-            elif not (math.isfinite(v) and v > 0):
-                raise StudyError(f"scaling.joint[{j}]", v, "actuator maxima must be finite and > 0")
-        # auxiliary design variables: names that are not robot parameters (e.g. §5.4's ratio L,
-        # with l4 = "L*l6"); each must feed a derived parameter, a constraint or S_J, so that a
-        # misspelt parameter name is an error rather than a variable nobody reads
-        used = _names_used(study.design.derived.values(), study.design.constraints) | {v for v in joint if isinstance(v, str)}
-        for name in [*study.design.axes, *study.design.derived]:
-            if name in params:
-                continue
-            where = "axes" if name in study.design.axes else "derived"
-            if name not in used:
-                raise StudyError(
-                    f"design.{where}.{name}", name,
-                    f"unknown parameter of {robot.name}; known: " + ", ".join(robot.parameters)
-                    + " (a design variable of your own must be used by a derived parameter, a constraint or scaling.joint)",
-                )
-            params.append(name)
-        slots = {p: i for i, p in enumerate(params)}
-
-        axes = []
-        for name, a in study.design.axes.items():
-            if a.value is not None or a.half:
-                raise StudyError(f"design.axes.{name}", a.as_dict(), "design axes take {min, max, step} or values")
-            ax = a.axis(name)
-            if name in joint and np.any(ax.values <= 0):
-                raise StudyError(f"design.axes.{name}", ax.values.min(), "actuator scale factors must be > 0")
-            axes.append(ax)
-        missing_extra = {v for v in joint if isinstance(v, str)} - set(study.design.axes) - set(study.design.derived)
-        if missing_extra:
-            raise StudyError("scaling.joint", sorted(missing_extra), "names that are neither design axes nor derived")
-        fixed = {k: v for k, v in robot.defaults.items() if k not in study.design.axes and k not in study.design.derived}
-        for k, v in study.robot_parameters.items():
-            if k not in robot.parameters:
-                raise StudyError(f"robot_parameters.{k}", v, f"unknown parameter of {robot.name}; known: " + ", ".join(robot.parameters))
-            if k in study.design.axes or k in study.design.derived:
-                raise StudyError(f"robot_parameters.{k}", v, "is also a design axis or derived parameter")
-            fixed[k] = v
-        design = DesignSpace.build(axes, params, fixed, {**study.design.derived, **extra}, study.design.constraints)
-        if design.size > 2**40:
-            raise StudyError("design.axes", design.size, "more than 2⁴⁰ designs")
-
-        # workspace
-        ws = study.workspace
-        for name in ws.axes:
-            if name not in robot.pose:
-                raise StudyError(f"workspace.axes.{name}", name, f"unknown pose coordinate of {robot.name}; known: " + ", ".join(robot.pose))
-        values = {k: Workspace.axis_values(f"workspace.axes.{k}", a.as_dict()) for k, a in ws.axes.items()}
-        solid = None
-        if ws.solid_angle is not None:
-            sa = ws.solid_angle
-            for k in (sa.tip, sa.sweep):
-                if k not in robot.pose:
-                    raise StudyError("workspace.solid_angle", k, "unknown pose coordinate; known: " + ", ".join(robot.pose))
-                if k in ws.axes:
-                    raise StudyError(f"workspace.axes.{k}", k, "is already sampled by the solid angle")
-            tip_max = math.radians(sa.tip_max_deg)
-            N = sa.N
-            if N is None:
-                counts = [len(v) for v in values.values() if len(v) > 1]
-                N = choose_tip_samples(rotational_sample_target(counts, 2), tip_max)
-            solid = (sa.tip, sa.sweep, solid_angle_samples(tip_max, N))
-        workspace = Workspace.grid(list(robot.pose), values, solid)
-        if getattr(robot, "pose_extra", ()):
-            extra = np.asarray(robot.prepare_poses(workspace.points), dtype=np.float64)
-            if extra.shape != (workspace.size, len(robot.pose_extra)):
-                raise StudyError("robot", robot.name, f"prepare_poses returned shape {extra.shape}, expected {(workspace.size, len(robot.pose_extra))}")
-            workspace = workspace.with_columns(extra)
-
-        # scaling
-        if isinstance(sc.task, str):
-            from isocull.model.hand import task_preset
-
-            task = task_preset(sc.task)
-            if len(task) != task_dim:
-                raise ShapeError("scaling.task", (len(task),), f"({task_dim},): the preset {sc.task!r} has {len(task)} "
-                                 f"entries, the {m}×{n} {study.matrix} has {task_dim} task axes")
-        else:
-            task = sc.task if sc.task is not None else [1.0] * task_dim
-        if len(task) != task_dim:
-            raise ShapeError("scaling.task", (len(task),), f"({task_dim},): one maximum per task axis of the {m}×{n} {study.matrix}")
-        rot_col, frame = -1, FRAME_BASE
-        alpha = math.radians(sc.task_rotation_deg)
-        if sc.task_frame == "end-effector":
-            if sc.task_rotation is not None:
-                raise StudyError("scaling.task_rotation", sc.task_rotation, "use task_rotation_deg with an end-effector frame")
-            rot_col, frame = _frame_columns(sc, robot, task_dim)
-        elif sc.frame_angle is not None or sc.frame_angles is not None:
-            raise StudyError("scaling.task_frame", sc.task_frame, 'frame_angle(s) need task_frame = "end-effector"')
-        if frame == FRAME_SPATIAL and alpha != 0.0:
-            raise StudyError("scaling.task_rotation_deg", sc.task_rotation_deg, "a planar α does not apply to a spatial end-effector frame")
-        S_T = task_scaling(task, 0.0 if rot_col >= 0 else alpha, sc.task_rotation)
-        T = task_matrix(S_T, conv)
-        scaled = int(sc.task is not None or sc.joint is not None or sc.task_rotation is not None or alpha != 0.0 or rot_col >= 0)
-        diagonal = int(np.count_nonzero(T - np.diag(np.diag(T))) == 0)
-        sj_slot = np.array([slots[v] if isinstance(v, str) else -1 for v in joint], dtype=np.int64)
-        sj_fixed = np.array([1.0 if isinstance(v, str) else float(v) for v in joint])
-        kind = INDEX_KINDS[study.index]
-        if study.augmented and kind == INDEX_GII:
+        conv = _convention(study, spec)
+        joint = _joint_scales(study, robot, spec, conv)
+        design, slots = design_space(study, robot, joint)
+        workspace = workspace_of(study, robot)
+        norm = normalization_of(study, robot, spec, slots)
+        kind = IndexKind.parse(study.index)
+        if study.augmented and kind == IndexKind.GII:
             raise StudyError("augmented", True, "s'' (5.29) applies to local (minimax) indices, not the GII")
-        d_slots, sizes, offs, vals = design.kernel_arrays()
-        ip = np.array([int(conv), m, n, kind, int(study.augmented), rot_col, scaled, diagonal, frame,
-                       int(study.search.certificates), design.tail_pc], dtype=np.int64)
-        ctx = (
-            d_slots, sizes, offs, vals,
-            np.ascontiguousarray(design.template),
-            workspace.points,
-            sj_slot, sj_fixed,
-            np.ascontiguousarray(T), np.asarray(task, dtype=np.float64),
-            ip, np.array([alpha]),
-            design.code, design.consts,
-            workspace.order,
-            np.ascontiguousarray(design.tail_table), design.tail_table_slots,
-        )
-        initial = design.center()
-        if study.design.initial:
-            init = {k: (math.radians(v) if k in study.design.axes and study.design.axes[k].deg else v)
-                    for k, v in study.design.initial.items()}
-            initial = design.index_of(init)
-        try:
-            kernels = build_kernels(spec.kernel)
-        except Exception as exc:  # a user robot's kernel that numba cannot compile
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise StudyError("robot", study.robot, f"the {study.matrix!r} kernel does not compile for "
-                             f"(p: float64[:], x: float64[:], out: float64[:, :]) -> float: {first}") from None
+        initial = _initial(study, design)
+        kernel = compiled_kernel(study, spec)
         _check_kernel(study, spec, design, workspace, initial)
-        return cls(study, robot, design, workspace, kind, m, n, ctx, initial, kernels)
+        return cls(study, robot, design, workspace, kind, spec.rows, spec.cols, initial, kernel, norm)
+
+
+def _convention(study: Study, spec) -> Convention:
+    return Convention.parse(study.scaling.convention or spec.convention)
+
+
+def _dims(spec, conv: Convention) -> tuple[int, int]:
+    """(joint dimension, task dimension) of an m × n matrix under ``conv``."""
+    m, n = spec.rows, spec.cols
+    return (n, m) if conv == Convention.SERIAL else (m, n)
+
+
+def _joint_scales(study: Study, robot: type, spec, conv: Convention) -> list[float | str]:
+    """S_J's entries (numbers, or names of design variables, §4.4), checked."""
+    sc, m, n = study.scaling, spec.rows, spec.cols
+    joint_dim, _ = _dims(spec, conv)
+    extra = dict(getattr(robot, "parameter_extra", {}))
+    joint = list(sc.joint) if sc.joint is not None else [1.0] * joint_dim
+    if len(joint) != joint_dim:
+        raise ShapeError("scaling.joint", (len(joint),), f"({joint_dim},): one entry per {'joint' if conv != Convention.MASS else 'force'} axis of the {m}×{n} {study.matrix}")
+    for j, v in enumerate(joint):
+        if isinstance(v, str):
+            if v in robot.parameters or v in extra:
+                raise StudyError(f"scaling.joint[{j}]", v, "names a robot parameter; use a new variable name")
+        elif not (math.isfinite(v) and v > 0):
+            raise StudyError(f"scaling.joint[{j}]", v, "actuator maxima must be finite and > 0")
+    return joint
+
+
+def _parameters(study: Study, robot: type, joint: list[float | str]) -> list[str]:
+    """The parameter vector's names: the robot's parameters, its own derived values (parameter_extra), the
+    scaling design variables, then auxiliary design variables (names that are not robot parameters, e.g.
+    §5.4's ratio L with l4 = "L*l6"), each of which must feed a derived parameter, a constraint or S_J, so
+    that a misspelt parameter name is an error rather than a variable nobody reads."""
+    extra = dict(getattr(robot, "parameter_extra", {}))
+    for where, names in (("design.axes", study.design.axes), ("design.derived", study.design.derived),
+                         ("robot_parameters", study.robot_parameters)):
+        for name in names:
+            if name in extra:
+                raise StudyError(f"{where}.{name}", name,
+                                 f"is computed by {robot.name} itself (parameter_extra: {extra[name]!r})")
+    params = [*robot.parameters, *extra]
+    for v in joint:
+        if isinstance(v, str) and v not in params:
+            params.append(v)
+    used = _names_used(study.design.derived.values(), study.design.constraints) | {v for v in joint if isinstance(v, str)}
+    for name in [*study.design.axes, *study.design.derived]:
+        if name in params:
+            continue
+        where = "axes" if name in study.design.axes else "derived"
+        if name not in used:
+            raise StudyError(
+                f"design.{where}.{name}", name,
+                f"unknown parameter of {robot.name}; known: " + ", ".join(robot.parameters)
+                + " (a design variable of your own must be used by a derived parameter, a constraint or scaling.joint)",
+            )
+        params.append(name)
+    return params
+
+
+def design_space(study: Study, robot: type, joint: list[float | str]) -> tuple[DesignSpace, dict[str, int]]:
+    """The design space of a study (its axes, fixed and derived parameters, constraints) and the slots of
+    the parameter vector, by name."""
+    params = _parameters(study, robot, joint)
+    slots = {p: i for i, p in enumerate(params)}
+    axes = []
+    for name, a in study.design.axes.items():
+        if a.value is not None or a.half:
+            raise StudyError(f"design.axes.{name}", a.as_dict(), "design axes take {min, max, step} or values")
+        ax = a.axis(name)
+        if name in joint and np.any(ax.values <= 0):
+            raise StudyError(f"design.axes.{name}", ax.values.min(), "actuator scale factors must be > 0")
+        axes.append(ax)
+    missing_extra = {v for v in joint if isinstance(v, str)} - set(study.design.axes) - set(study.design.derived)
+    if missing_extra:
+        raise StudyError("scaling.joint", sorted(missing_extra), "names that are neither design axes nor derived")
+    fixed = {k: v for k, v in robot.defaults.items() if k not in study.design.axes and k not in study.design.derived}
+    for k, v in study.robot_parameters.items():
+        if k not in robot.parameters:
+            raise StudyError(f"robot_parameters.{k}", v, f"unknown parameter of {robot.name}; known: " + ", ".join(robot.parameters))
+        if k in study.design.axes or k in study.design.derived:
+            raise StudyError(f"robot_parameters.{k}", v, "is also a design axis or derived parameter")
+        fixed[k] = v
+    extra = dict(getattr(robot, "parameter_extra", {}))
+    design = DesignSpace.build(axes, params, fixed, {**study.design.derived, **extra}, study.design.constraints)
+    if design.size > 2**40:
+        raise StudyError("design.axes", design.size, "more than 2⁴⁰ designs")
+    return design, slots
+
+
+def workspace_of(study: Study, robot: type) -> Workspace:
+    """The workspace of a study: its box grid, App. B's solid-angle samples, and the robot's extra pose columns."""
+    ws = study.workspace
+    for name in ws.axes:
+        if name not in robot.pose:
+            raise StudyError(f"workspace.axes.{name}", name, f"unknown pose coordinate of {robot.name}; known: " + ", ".join(robot.pose))
+    values = {k: Workspace.axis_values(f"workspace.axes.{k}", a.as_dict()) for k, a in ws.axes.items()}
+    solid = None
+    if ws.solid_angle is not None:
+        sa = ws.solid_angle
+        for k in (sa.tip, sa.sweep):
+            if k not in robot.pose:
+                raise StudyError("workspace.solid_angle", k, "unknown pose coordinate; known: " + ", ".join(robot.pose))
+            if k in ws.axes:
+                raise StudyError(f"workspace.axes.{k}", k, "is already sampled by the solid angle")
+        tip_max = math.radians(sa.tip_max_deg)
+        N = sa.N
+        if N is None:
+            counts = [len(v) for v in values.values() if len(v) > 1]
+            N = choose_tip_samples(rotational_sample_target(counts, 2), tip_max)
+        solid = (sa.tip, sa.sweep, solid_angle_samples(tip_max, N))
+    workspace = Workspace.grid(list(robot.pose), values, solid)
+    if getattr(robot, "pose_extra", ()):
+        extra = np.asarray(robot.prepare_poses(workspace.points), dtype=np.float64)
+        if extra.shape != (workspace.size, len(robot.pose_extra)):
+            raise StudyError("robot", robot.name, f"prepare_poses returned shape {extra.shape}, expected {(workspace.size, len(robot.pose_extra))}")
+        workspace = workspace.with_columns(extra)
+    return workspace
+
+
+def _task_maxima(study: Study, spec, task_dim: int) -> list[float]:
+    """S'_T's diagonal: the study's numbers, a hand preset of chapter 6 (e.g. "hand-force"), or ones."""
+    sc, m, n = study.scaling, spec.rows, spec.cols
+    if isinstance(sc.task, str):
+        task = task_preset(sc.task)
+        if len(task) != task_dim:
+            raise ShapeError("scaling.task", (len(task),), f"({task_dim},): the preset {sc.task!r} has {len(task)} "
+                             f"entries, the {m}×{n} {study.matrix} has {task_dim} task axes")
+    else:
+        task = sc.task if sc.task is not None else [1.0] * task_dim
+    if len(task) != task_dim:
+        raise ShapeError("scaling.task", (len(task),), f"({task_dim},): one maximum per task axis of the {m}×{n} {study.matrix}")
+    return list(task)
+
+
+def _frame(sc: ScalingSpec, robot: type, task_dim: int, alpha: float) -> tuple[int, int]:
+    """(frame column, frame kind) of the task specification (§4.2, §7.2)."""
+    rot_col, frame = -1, FRAME_BASE
+    if sc.task_frame == "end-effector":
+        if sc.task_rotation is not None:
+            raise StudyError("scaling.task_rotation", sc.task_rotation, "use task_rotation_deg with an end-effector frame")
+        rot_col, frame = _frame_columns(sc, robot, task_dim)
+    elif sc.frame_angle is not None or sc.frame_angles is not None:
+        raise StudyError("scaling.task_frame", sc.task_frame, 'frame_angle(s) need task_frame = "end-effector"')
+    if frame == FRAME_SPATIAL and alpha != 0.0:
+        raise StudyError("scaling.task_rotation_deg", sc.task_rotation_deg, "a planar α does not apply to a spatial end-effector frame")
+    return rot_col, frame
+
+
+def normalization_of(study: Study, robot: type, spec, slots: dict[str, int] | None = None) -> Normalization:
+    """The study's normalization of its matrix (§4.2: S'_T, S'_R, S_J; §4.4: S_J entries as design variables).
+
+    ``slots`` (the parameter vector's, :func:`design_space`) places S_J's variables; without it they are
+    left at −1 (enough to know the normalization's kind, e.g. :attr:`Normalization.general`)."""
+    sc = study.scaling
+    conv = _convention(study, spec)
+    _, task_dim = _dims(spec, conv)
+    joint = _joint_scales(study, robot, spec, conv)
+    task = _task_maxima(study, spec, task_dim)
+    alpha = math.radians(sc.task_rotation_deg)
+    rot_col, frame = _frame(sc, robot, task_dim, alpha)
+    S_T = task_scaling(task, 0.0 if rot_col >= 0 else alpha, sc.task_rotation)
+    T = np.ascontiguousarray(task_matrix(S_T, conv))
+    scaled = bool(sc.task is not None or sc.joint is not None or sc.task_rotation is not None or alpha != 0.0
+                  or rot_col >= 0)
+    diagonal = bool(np.count_nonzero(T - np.diag(np.diag(T))) == 0)
+    slots = slots or {}
+    sj_slot = np.array([slots.get(v, -1) if isinstance(v, str) else -1 for v in joint], dtype=np.int64)
+    sj_fixed = np.array([1.0 if isinstance(v, str) else float(v) for v in joint])
+    return Normalization(conv, T, np.asarray(task, dtype=np.float64), alpha, frame, rot_col, scaled, diagonal,
+                         sj_slot, sj_fixed)
+
+
+def _initial(study: Study, design: DesignSpace) -> int:
+    """The first candidate p₀ (5.3): the study's ``design.initial``, else the middle of every axis."""
+    if not study.design.initial:
+        return design.center()
+    init = {k: (math.radians(v) if k in study.design.axes and study.design.axes[k].deg else v)
+            for k, v in study.design.initial.items()}
+    return design.index_of(init)
+
+
+def compiled_kernel(study: Study, spec):
+    """The robot's matrix kernel compiled for :data:`~isocull.robots.base.KERNEL_SIGNATURE` (or loaded from
+    the disk cache); a user robot's kernel that Numba cannot compile is a :class:`StudyError`."""
+    try:
+        spec.kernel.compile(KERNEL_SIGNATURE.args)
+    except Exception as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise StudyError("robot", study.robot, f"the {study.matrix!r} kernel does not compile for "
+                         f"(p: float64[:], x: float64[:], out: float64[:, :]) -> float: {first}") from None
+    return spec.kernel

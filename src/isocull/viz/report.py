@@ -451,8 +451,8 @@ def _loops_html(res: Result) -> str:
 
 def _load(p: Path, study: str | Path | None, log: Callable[[str], Any] | None):
     """(result, problem or None, the study file or None) of a RESULT.json or a STUDY.toml (run here)."""
-    from isocull.search.culling import solve
-    from isocull.study.problem import Problem, load_study
+    from isocull.api import solve
+    from isocull.study import Problem, load_study
 
     if p.suffix.lower() != ".json":
         problem = Problem.from_study(load_study(p))
