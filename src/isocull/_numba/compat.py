@@ -27,6 +27,7 @@ else in isocull imports ``numba.core``, ``llvmlite`` or a private Numba name.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import warnings
 
@@ -34,7 +35,7 @@ from numba import njit, types
 
 from isocull._numba.shape import KERNEL_SIGNATURE, KERNEL_TYPE, sv_signature
 
-__all__ = ["PLAIN", "WHY", "is_compiled", "kernel_at", "kernel_ref", "kernel_ref_type", "load_cached", "parallel_compile",
+__all__ = ["PLAIN", "WHY", "compiling", "is_compiled", "kernel_at", "kernel_ref", "kernel_ref_type", "load_cached", "parallel_compile",
            "prefetch_row", "stamp", "stamp_engine_module", "stamp_kernel", "stamp_module", "svd_at", "task"]
 
 
@@ -64,6 +65,18 @@ def task(fn):
     if PLAIN:
         return njit(**_TASK_OPTIONS)(fn)
     return njit(**_TASK_OPTIONS, pipeline_class=_EnginePipeline)(fn)
+
+
+@contextlib.contextmanager
+def compiling():
+    """Around a task's compilation: plain mode's first-class function arguments are an experimental Numba
+    feature, and Numba says so once per compile; the warning is expected there and silenced."""
+    if not PLAIN:
+        yield
+        return
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
+        yield
 
 
 def parallel_compile() -> bool:

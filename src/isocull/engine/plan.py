@@ -75,7 +75,8 @@ def compiled(name: str, inputs):
     if fn is None:
         # the overload's own entry point, not the dispatcher: no typing of the arguments per call, and a
         # robot kernel passed in converts to the function-pointer type (a dispatcher would compile anew)
-        entry = _FUNCS[name].compile(_ARGS[name](typeof(sh), ct))
+        with compat.compiling():
+            entry = _FUNCS[name].compile(_ARGS[name](typeof(sh), ct))
         fn = entry if name in _SHAPE_FREE else functools.partial(entry, sh)
         _COMPILED[key] = fn
     return fn
