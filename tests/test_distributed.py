@@ -1,5 +1,5 @@
 """The ray backend (isocull.search.ray): the local engine's result, bit for bit, on any shard
-layout; recovery from a killed actor and from a stopped driver; the API around it.
+layout; recovery from a killed actor, a stalled actor and a stopped driver; the API around it.
 
 Ray starts once for the module (4 logical CPUs, no dashboard) with a pool of four actors that
 every run re-targets, so each test pays for its runs, not for starting processes.
@@ -11,11 +11,12 @@ import argparse
 import os
 import shutil
 import sys
+import time
 
 import pytest
 
 from isocull.search.culling import CullingSolver, cull
-from isocull.errors import CheckpointError, StudyError
+from isocull.errors import CheckpointError, IsocullError, StudyError
 from isocull.result import Status
 from isocull.reproduce import study_path
 from isocull.study.problem import Problem, load_study, parse_study
@@ -54,11 +55,12 @@ STUDIES = {
 
 @pytest.fixture(scope="module")
 def pool():
-    """A local Ray instance (workers find tests/synthetic.py on PYTHONPATH) and four idle actors."""
+    """A local Ray instance (workers find tests/synthetic.py, and the driver's PYTHONPATH, on PYTHONPATH) and
+    four idle actors."""
     from isocull.search.ray import actor_pool
 
-    ray.init(num_cpus=4, include_dashboard=False, log_to_driver=False,
-             runtime_env={"env_vars": {"PYTHONPATH": TESTS}})
+    path = os.pathsep.join(filter(None, [TESTS, os.environ.get("PYTHONPATH")]))  # and the driver's isocull
+    ray.init(num_cpus=4, include_dashboard=False, log_to_driver=False, runtime_env={"env_vars": {"PYTHONPATH": path}})
     actors = actor_pool(4, cpus=0.5)
     yield actors
     ray.shutdown()
@@ -140,6 +142,70 @@ def test_killed_actor_restarts_from_its_shard_checkpoint(problems, pool, tmp_pat
     res = s.run()
     assert s.restarts == 2
     assert res.to_dict(timings=False) == ref.to_dict(timings=False)
+
+
+def _stalling(method: str, loop: int | None = None) -> type:
+    """A shard actor class whose ``method`` (sweep or restore: their last argument is the loop) does its work,
+    then hangs, at ``loop`` or every time; made here, so Ray ships the class itself to the workers."""
+    from isocull.search.ray import _Shard
+
+    def stall(self, *args):
+        out = getattr(_Shard, method)(self, *args)
+        if loop is None or args[-1] == loop:
+            time.sleep(3600)  # until the driver kills the actor
+        return out
+
+    return type("StallingShard", (_Shard,), {method: stall})
+
+
+@needs_ray
+def test_stalled_actor_restarts_from_its_shard_checkpoint(problems, pool, tmp_path):
+    """An actor whose sweep of loop 2 hangs, after it changed its shard and wrote that shard's file, runs past
+    call_timeout: it is killed, started again from the checkpoint of loop 1 and the sweep repeated; the run
+    returns the uninterrupted result, evaluation counts and loop rows included."""
+    from isocull.search.ray import RaySolver, _start_actors
+
+    problem = problems["gii-nonsmooth-unreachable"]
+    ref = cull(problem)
+    assert len(ref.loops) >= 3
+    actors = [pool[0], _start_actors(1, 0.5, _stalling("sweep", loop=2))[0]]
+    stalling = actors[1]
+    s = RaySolver(problem, workers=2, pool=actors, checkpoint=tmp_path / "ck", call_timeout=3.0)
+    res = s.run()
+    assert res.to_dict(timings=False) == ref.to_dict(timings=False)
+    assert s.restarts >= 1 and s.stats["stalls"] >= 1 and actors[1] is not stalling  # the pool list, repaired
+
+
+@needs_ray
+@pytest.mark.parametrize("restarted", ["sweep", "restore"])
+def test_actor_that_always_stalls_ends_in_a_clear_error(restarted, problems, pool):
+    """A shard whose every sweep hangs (restarted="sweep"), or whose restarted actors hang in the restore of
+    the restart itself ("restore": a restart's calls are bounded too), ends after max_restarts restarts in an
+    IsocullError naming the call, the shard and the timeout, within a bounded time."""
+    from isocull.search.ray import RaySolver, _start_actors
+
+    problem = problems["gii-nonsmooth-unreachable"]
+    s = RaySolver(problem, workers=2, pool=[pool[0], _start_actors(1, 0.5, _stalling("sweep"))[0]],
+                  call_timeout=2.0, max_restarts=1)
+    s.shard_class = _stalling(restarted)
+    t0 = time.perf_counter()
+    step = "sweep" if restarted == "sweep" else r"restart \(setup, restore\)"
+    message = (rf"the sweep call of shard 1 \(designs \[\d+, \d+\)\) failed 2 times \(max_restarts = 1 restarts of its "
+               rf"actor\); last: the {step} stalled .*call_timeout 2 s")
+    with pytest.raises(IsocullError, match=message):
+        s.run()
+    assert time.perf_counter() - t0 < 120  # two 2 s timeouts and one restart (a process start, a setup)
+    assert s.restarts == 1 and s.stats["stalls"] == 2
+
+
+def test_timeouts_are_validated():
+    """call_timeout must be positive (or None: no limit), setup_grace at least 0; checked before Ray starts."""
+    from isocull.search.ray import RaySolver
+
+    problem = Problem.from_study(load_study(study_path("table-4.1-row1")))
+    for kw in ({"call_timeout": 0}, {"call_timeout": -1.0}, {"setup_grace": -5}, {"call_timeout": float("nan")}):
+        with pytest.raises(StudyError, match="seconds"):
+            RaySolver(problem, **kw)
 
 
 @needs_ray

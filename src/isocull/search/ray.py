@@ -22,10 +22,15 @@ included, for any number of actors. Messages are a few hundred bytes per actor a
 independent of N and M.
 
 Faults: after its sweep each actor writes its shard (``shard-A-B-loopC.npz``); the driver then
-commits ``driver.json`` (the :class:`~isocull.search.culling.SolverState`, the layout and C). A dead actor
-is started again from its shard of the last commit and its call repeated (every call is
-deterministic given that state); a driver started on a directory holding a commit resumes from
-it, with any number of workers. On a multi-node cluster the directory must be shared.
+commits ``driver.json`` (the :class:`~isocull.search.culling.SolverState`, the layout and C). A dead actor,
+or a stalled one (a call without its result ``call_timeout`` seconds after it was sent, 600 s by
+default; a ``setup`` gets ``setup_grace`` = 300 s more for the process start, the scheduling and
+a cold Numba compile), is killed, started again from its shard of the last commit and its call
+repeated (every call is deterministic given that state: a sweep stalled after it changed its
+shard is repeated on the committed shard, the removals resent); after ``max_restarts`` restarts
+of one call the run stops with an :class:`~isocull.errors.IsocullError` naming the call, the
+shard and the timeout. A driver started on a directory holding a commit resumes from it, with any
+number of workers. On a multi-node cluster the directory must be shared.
 """
 
 from __future__ import annotations
@@ -59,6 +64,11 @@ __all__ = ["BACKENDS", "RaySolver", "STATS", "actor_pool", "add_backend_options"
 BACKENDS = ("local", "ray")
 STATE_FILE = "driver.json"
 FORMAT = 1
+#: Default seconds an actor call may take from being sent to its result before the actor counts as
+#: stalled (:class:`RaySolver` ``call_timeout``): an order of magnitude above a large study's sweep round.
+CALL_TIMEOUT = 600.0
+#: Default extra seconds of a ``setup`` call (``setup_grace``): process start, scheduling, a cold compile.
+SETUP_GRACE = 300.0
 #: Per-loop figures of :attr:`RaySolver.stats` (seconds: wall of the rounds, slowest actor per round
 #: summed, mean actor per round summed, all actors' compute, all actors' checkpoint writes).
 STATS = ("rounds", "bytes_sent", "bytes_received", "round_s", "critical_s", "balanced_s", "compute_s", "checkpoint_s")
@@ -100,8 +110,13 @@ def actor_pool(workers: int, cpus: float | None = None) -> list[Any]:
         workers: how many.
         cpus: Ray CPUs each (default :func:`_cpu_share`); spread over the nodes.
     """
-    remote = _ray().remote(_Shard).options(num_cpus=_cpu_share(workers) if cpus is None else cpus, max_restarts=0,
-                                           scheduling_strategy="SPREAD")
+    return _start_actors(workers, cpus)
+
+
+def _start_actors(workers: int, cpus: float | None, cls: type | None = None) -> list[Any]:
+    """``workers`` actors of class ``cls`` (default :class:`_Shard`; a test's subclass), as :func:`actor_pool`."""
+    remote = _ray().remote(_Shard if cls is None else cls).options(
+        num_cpus=_cpu_share(workers) if cpus is None else cpus, max_restarts=0, scheduling_strategy="SPREAD")
     return [remote.remote() for _ in range(workers)]
 
 
@@ -230,21 +245,47 @@ class RaySolver(CullingSolver):
         callback: as for :class:`CullingSolver`, called after the initialization, after each
             workspace search and after each committed loop.
         threads: Numba threads per actor (default: the cluster's CPUs / K, at least 1).
-        max_restarts: how often one call may find its actor dead and start it again.
+        max_restarts: how often one call may find its actor dead or stalled and start it again;
+            then the run raises :class:`~isocull.errors.IsocullError`.
         pool: actors from :func:`actor_pool` to use (and leave running) instead of new ones.
+        call_timeout: seconds an actor's call (``init``, ``is_alive``, ``search``, ``sweep``,
+            ``restore``) may take from being sent until its result is in; later, the actor counts
+            as stalled and is restarted like a dead one. The default, :data:`CALL_TIMEOUT` = 600 s,
+            is an order of magnitude above the slowest healthy call of a large study (a sweep
+            round of tens of seconds); raise it for a study whose rounds take minutes (its
+            ``stats["loops"]`` rows show the per-round times). None: wait without a limit.
+        setup_grace: extra seconds of a ``setup`` call (the first of a run, and a restart's), so
+            ``call_timeout + setup_grace`` (default 900 s): it includes the actor's process start and
+            scheduling and a Numba compile (up to ~15 s on a cold machine).
+
+    The timeout rule: each call has its own deadline, counted from when it was sent (the calls of a
+    round run in parallel, so a slow shard does not eat another's allowance); a repeated call, and
+    each call of a restart (``setup``, then ``restore`` of the last commit), gets a fresh one.
 
     Attributes:
         actors: the actor handles, shard k's at index k (``ray.kill`` one to test recovery).
+        restarts: actors started again (dead or stalled), over the run.
         stats: per-loop wall time, round trips, bytes sent and received (pickled arguments and
-            results), actors' compute and checkpoint seconds.
+            results), actors' compute and checkpoint seconds; ``stalls``, the calls that ran past
+            their timeout.
         fault_hook: test hook, called as ``fault_hook(method, round)`` once a round's calls are sent.
+        shard_class: the class of the actors a restart (or a run without a pool) starts; a test
+            stands in a subclass of the shard actor that stalls.
     """
+
+    shard_class: type = _Shard
 
     def __init__(self, problem: Problem, *, workers: int | None = None, address: str | None = None,
                  checkpoint: str | Path | None = None, callback: Callback | None = None,
-                 threads: int | None = None, max_restarts: int = 3, pool: list[Any] | None = None):
+                 threads: int | None = None, max_restarts: int = 3, pool: list[Any] | None = None,
+                 call_timeout: float | None = CALL_TIMEOUT, setup_grace: float = SETUP_GRACE):
+        if call_timeout is not None and not call_timeout > 0:
+            raise StudyError("call_timeout", call_timeout, "must be a positive number of seconds, or None")
+        if not setup_grace >= 0:
+            raise StudyError("setup_grace", setup_grace, "must be a number of seconds ≥ 0")
         self.p, self.N, self.callback, self.st = problem, problem.design.size, callback, SolverState()
         self.workers, self.threads, self.max_restarts, self.pool = workers, threads, max_restarts, pool
+        self.call_timeout, self.setup_grace = call_timeout, setup_grace
         self._ray = _ray()
         self._own_dir = checkpoint is None
         self.checkpoint = Path(tempfile.mkdtemp(prefix="isocull-ray-") if checkpoint is None else checkpoint)
@@ -258,7 +299,7 @@ class RaySolver(CullingSolver):
         self._kills: list[int] = []
         self.restarts = 0
         self.fault_hook: Callable[[str, int], None] | None = None
-        self.stats: dict[str, Any] = {"startup_s": 0.0, "rounds": 0, "loops": []}
+        self.stats: dict[str, Any] = {"startup_s": 0.0, "rounds": 0, "stalls": 0, "loops": []}
         self._acc = self._new_acc()
         self._started_ray = not self._ray.is_initialized()
         if self._started_ray:
@@ -317,12 +358,9 @@ class RaySolver(CullingSolver):
         self.layout = shard_layout(self.N, K)
         K = len(self.layout)
         self._robot = self.p.robot if self.p.study.robot in known_robots() else None
-        self.actors = self.pool if self.pool is not None else actor_pool(K)
+        self.actors = self.pool if self.pool is not None else _start_actors(K, None, self.shard_class)
         self._threads = self.threads or max(1, int(float(ray.cluster_resources().get("CPU", 1.0)) / K))
-        try:
-            infos = self._round("setup", [(k, self._setup_args(k)) for k in range(K)], retries=0)
-        except ray.exceptions.RayActorError as exc:
-            raise IsocullError(f"the ray backend's actors could not start: {exc}") from None
+        infos = self._round("setup", [(k, self._setup_args(k)) for k in range(K)])
         self.stats["actors"] = infos
         if self._base is not None:
             self._round("restore", [(k, self._base) for k in range(K)])
@@ -333,34 +371,74 @@ class RaySolver(CullingSolver):
     def _setup_args(self, k: int) -> tuple:
         return self.p.study, self._robot, *self.layout[k], str(self.checkpoint), self._threads
 
-    def _restart(self, k: int) -> None:
-        """Start shard k's actor again, from the state of ``self._base`` (its last checkpoint)."""
+    def _timeout(self, method: str) -> float | None:
+        """The seconds a call of ``method`` may take (see the class docstring); None: no limit."""
+        if self.call_timeout is None:
+            return None
+        return self.call_timeout + (self.setup_grace if method == "setup" else 0.0)
+
+    def _get(self, ref: Any, method: str, sent: float) -> Any:
+        """``ray.get`` of a call of ``method`` sent at ``sent`` (perf_counter), bounded by its timeout."""
+        timeout = self._timeout(method)
+        return self._ray.get(ref, timeout=None if timeout is None else max(0.0, sent + timeout - time.perf_counter()))
+
+    def _restart(self, k: int, method: str = "") -> None:
+        """Start shard k's actor again, from the state of ``self._base`` (its last checkpoint).
+
+        The stalled or dead actor is killed first (a stalled sweep's changes to its shard go with
+        it); the new actor is set up and restored, each call bounded by its timeout. Before a
+        repeated ``setup`` (``method``) the new actor is only started: that call is the setup.
+        """
         self.restarts += 1
         self._ray.kill(self.actors[k])
-        self.actors[k] = actor_pool(1, self.stats["actors"][k]["cpus"])[0]  # a pool's list is repaired in place
-        self._ray.get(self.actors[k].setup.remote(*self._setup_args(k)))
+        infos = self.stats.get("actors")
+        cpus = infos[k]["cpus"] if infos else None
+        self.actors[k] = _start_actors(1, cpus, self.shard_class)[0]  # a pool's list is repaired in place
+        if method == "setup":
+            return
+        self._get(self.actors[k].setup.remote(*self._setup_args(k)), "setup", time.perf_counter())
         if self._base is not None:
-            self._ray.get(self.actors[k].restore.remote(*self._base))
+            self._get(self.actors[k].restore.remote(*self._base), "restore", time.perf_counter())
 
-    def _round(self, method: str, calls: list[tuple[int, tuple]], retries: int | None = None) -> list[Any]:
-        """Call ``method`` on the actors of ``calls`` = [(k, args)] at once; a dead actor is restarted and its call repeated."""
-        ray, retries = self._ray, self.max_restarts if retries is None else retries
+    def _collect(self, k: int, method: str, args: tuple, ref: Any, sent: float) -> Any:
+        """The result of shard k's call; a dead or stalled actor is restarted (:meth:`_restart`) and the call repeated.
+
+        Raises:
+            IsocullError: the call (or the restart before it) failed ``max_restarts`` + 1 times.
+        """
+        ray = self._ray
+        why, last = "", None
+        for attempt in range(self.max_restarts + 1):
+            step = method
+            try:
+                if attempt:
+                    step = "restart (setup, restore)"
+                    self._restart(k, method)
+                    step, sent = method, time.perf_counter()
+                    ref = getattr(self.actors[k], method).remote(*args)
+                return self._get(ref, method, sent)
+            except ray.exceptions.GetTimeoutError as exc:
+                self.stats["stalls"] += 1
+                why, last = f"the {step} stalled (no result within its timeout)", exc
+            except ray.exceptions.RayActorError as exc:
+                why, last = f"the actor died during the {step}: {exc}", exc
+        ray.kill(self.actors[k])  # stalled, in a pool: the next run finds it dead and restarts it
+        a, b = self.layout[k]
+        limits = ("no timeout" if self.call_timeout is None else
+                  f"call_timeout {self.call_timeout:g} s, {self._timeout('setup'):g} s for a setup")
+        raise IsocullError(f"ray backend: the {method} call of shard {k} (designs [{a}, {b})) failed "
+                           f"{self.max_restarts + 1} times (max_restarts = {self.max_restarts} restarts of its actor); "
+                           f"last: {why} ({limits})") from last
+
+    def _round(self, method: str, calls: list[tuple[int, tuple]]) -> list[Any]:
+        """Call ``method`` on the actors of ``calls`` = [(k, args)] at once; a dead or stalled actor is restarted and
+        its call repeated (:meth:`_collect`)."""
         t0 = time.perf_counter()
         refs = [getattr(self.actors[k], method).remote(*args) for k, args in calls]
         self.stats["rounds"] += 1
         if self.fault_hook is not None:
             self.fault_hook(method, self.stats["rounds"])
-        out = []
-        for (k, args), ref in zip(calls, refs):
-            for attempt in range(retries + 1):
-                try:
-                    out.append(ray.get(ref))
-                    break
-                except ray.exceptions.RayActorError:
-                    if attempt == retries:
-                        raise
-                    self._restart(k)
-                    ref = getattr(self.actors[k], method).remote(*args)
+        out = [self._collect(k, method, args, ref, t0) for (k, args), ref in zip(calls, refs)]
         acc = self._acc
         acc["rounds"] += 1
         acc["bytes_sent"] += sum(len(pickle.dumps((method, args))) for _, args in calls)
