@@ -7,13 +7,16 @@ import numpy as np
 import pytest
 
 from isocull.errors import StudyError
+from isocull.haptics import bench as B
 from isocull.haptics import control as C
+from isocull.haptics import protocol as P
+from isocull.haptics.environments.box import box_command
 from isocull.haptics.pen import HOME, PenDesign, joints_from_tips, tip_jacobian, tips_from_joints
 
 DESIGN = PenDesign()
 GEO = DESIGN.geometry()
-GAINS = np.array(C.THESIS_BOX_GAINS)
-KP_H, KP_V, KD_H, KD_V, KB_H, KB_V = C.THESIS_BOX_GAINS
+GAINS = np.array(P.THESIS_BOX_GAINS)
+KP_H, KP_V, KD_H, KD_V, KB_H, KB_V = P.THESIS_BOX_GAINS
 DT = 1e-3
 
 
@@ -51,13 +54,13 @@ def same(state, snap):
 
 
 def cmd_with(tip=0, axis=1, xe=0.0, mask=1.0, brake=1.0, fext=None):
-    cmd = C.empty_command()
-    cmd[:, C.CMD_KP_H:C.CMD_KP_H + 6] = GAINS
-    cmd[tip, C.CMD_XE + axis] = xe
-    cmd[tip, C.CMD_MASK + axis] = mask
-    cmd[:, C.CMD_BRAKE] = brake
+    cmd = P.empty_command()
+    cmd[:, P.CMD_KP_H:P.CMD_KP_H + 6] = GAINS
+    cmd[tip, P.CMD_XE + axis] = xe
+    cmd[tip, P.CMD_MASK + axis] = mask
+    cmd[:, P.CMD_BRAKE] = brake
     if fext is not None:
-        cmd[:, C.CMD_FEXT:C.CMD_FEXT + 3] = fext
+        cmd[:, P.CMD_FEXT:P.CMD_FEXT + 3] = fext
     return cmd
 
 
@@ -70,7 +73,7 @@ def test_free_space_gives_zero_torque():
     lo, hi = big_box()
     st = C.init(C.ControllerParams(), GEO, q, 0.0)
     for k in range(1, 12):
-        st, tau = C.step(st, p, GEO, q, k * DT, lo, hi, GAINS)
+        st, tau = B.step(st, p, GEO, q, k * DT, lo, hi, GAINS)
         assert np.all(tau == 0.0)
     assert st.fault == C.FAULT_OK and np.all(st.contact == 0.0)
 
@@ -84,7 +87,7 @@ def test_floor_penetration_at_rest_gives_kp_force_through_j1_transpose():
     lo, hi = big_box()
     lo[1] = t1[1] + 0.5
     st = C.init(C.ControllerParams(), GEO, q, 0.0)
-    st, tau = C.step(st, p, GEO, q, DT, lo, hi, GAINS)
+    st, tau = B.step(st, p, GEO, q, DT, lo, hi, GAINS)
     f = np.array([0.0, KP_V * 0.5, 0.0])
     np.testing.assert_allclose(st.f_prev[0], f, atol=1e-12)
     np.testing.assert_allclose(st.f_prev[1], 0.0, atol=1e-12)
@@ -104,7 +107,7 @@ def test_box_command_corner_penetration():
     corner), the gains on both rows, braking on; the controller then pushes back into the box."""
     lo, hi = np.array([-1.0, -2.0, 3.0]), np.array([1.0, 2.0, 5.0])
     cmd = np.full((2, 16), np.nan)
-    C.box_command(lo, hi, GAINS, np.array([-1.2, -2.3, 2.9]), np.array([0.0, 1.0, 4.0]), cmd)
+    box_command(lo, hi, GAINS, np.array([-1.2, -2.3, 2.9]), np.array([0.0, 1.0, 4.0]), cmd)
     np.testing.assert_allclose(cmd[0, 0:3], [0.2, 0.3, 0.1], atol=1e-12)
     np.testing.assert_array_equal(cmd[0, 3:6], [1.0, 1.0, 1.0])
     np.testing.assert_array_equal(cmd[1, 0:6], 0.0)
@@ -165,7 +168,7 @@ def test_braking_pulse_end_to_end_while_descending_onto_the_floor():
     fy = []
     for k in range(1, 160):
         c = centre - np.array([0.0, 5.0 * k * DT, 0.0])
-        st, _ = C.step(st, p, GEO, q_at(c), k * DT, lo, hi, GAINS)
+        st, _ = B.step(st, p, GEO, q_at(c), k * DT, lo, hi, GAINS)
         fy.append(st.f_prev[0, 1])
     fy = np.array(fy)
     k0 = int(np.argmax(fy != 0.0))
@@ -252,11 +255,11 @@ def test_non_finite_gives_zero_torque_and_latches(where):
     elif where == "t":
         tt = np.inf
     elif where == "cmd":
-        cmd[1, C.CMD_KD_V] = np.nan
+        cmd[1, P.CMD_KD_V] = np.nan
     elif where == "J":
         st = st._replace(J=np.full((2, 3, 3), np.nan))
     else:
-        cmd[0, C.CMD_FEXT] = 1e308  # finite force, infinite torque
+        cmd[0, P.CMD_FEXT] = 1e308  # finite force, infinite torque
     st, sense = C.measure(st, p, GEO, qq, tt)
     st, tau = C.actuate(st, p, cmd)
     assert st.fault == C.FAULT_NONFINITE and st.fault_count == 1
@@ -346,7 +349,7 @@ def test_gravity_compensation_is_linear_per_pantograph():
     for centre in [(0.0, 0.0, 20.0), (1.0, 0.0, 23.0), (0.0, 2.0, 20.0), (-1.0, -1.5, 17.0)]:
         q = q_at(centre)
         st = C.init(None, GEO, q, 0.0)
-        st, tau = C.actuate(st, p, C.empty_command())
+        st, tau = C.actuate(st, p, P.empty_command())
         for i, t in enumerate(tips(q)):
             a, b, c, d = GRAV[i]
             y0, z0 = GREF[i]
@@ -396,13 +399,13 @@ def test_step_equals_measure_box_actuate_and_inputs_are_not_mutated():
     for k in range(1, 15):
         q = q0 + 2e-3 * rng.standard_normal(6)
         snap = snapshot(a)
-        a_next, tau_a = C.step(a, p, GEO, q, k * DT, lo, hi, GAINS)
+        a_next, tau_a = B.step(a, p, GEO, q, k * DT, lo, hi, GAINS)
         assert same(a, snap)
         snap = snapshot(b)
         b_mid, sense = C.measure(b, p, GEO, q, k * DT)
         assert same(b, snap)
-        cmd = C.empty_command()
-        C.box_command(lo, hi, GAINS, sense.t1, sense.t2, cmd)
+        cmd = P.empty_command()
+        box_command(lo, hi, GAINS, sense.t1, sense.t2, cmd)
         snap = snapshot(b_mid)
         b_next, tau_b = C.actuate(b_mid, p, cmd)
         assert same(b_mid, snap)
@@ -421,20 +424,53 @@ def test_step_equals_measure_box_actuate_and_inputs_are_not_mutated():
 
 def test_bench_step_reports_microseconds():
     """bench_step returns a positive per-step time and runs fault-free."""
-    r = C.bench_step(300)
+    r = B.bench_step(300)
     assert r["us_per_step"] > 0 and r["us_per_step_compiled"] > 0 and r["faults"] == 0.0 and r["n"] == 300
 
 
-def test_command_layout_and_sense_match_the_environments():
-    """The CMD_* columns and the Sense fields are those isocull.haptics.environments codes against."""
-    base = pytest.importorskip("isocull.haptics.environments.base")
-    assert C.Sense._fields == base.Sense._fields
-    assert (C.CMD_XE, C.CMD_MASK, C.CMD_FEXT, C.CMD_BRAKE, C.CMD_WIDTH) == (
-        base.COL_XE, base.COL_MASK, base.COL_FEXT, base.COL_BRAKE, base.N_COLS)
-    assert (C.CMD_KP_H, C.CMD_KP_V, C.CMD_KD_H, C.CMD_KD_V, C.CMD_KB_H, C.CMD_KB_V) == (
-        base.COL_KP_H, base.COL_KP_V, base.COL_KD_H, base.COL_KD_V, base.COL_KB_H, base.COL_KB_V)
-    g = base.STIFF_BOX
-    assert (g.kp_h, g.kp_v, g.kd_h, g.kd_v, g.kb_h, g.kb_v) == C.THESIS_BOX_GAINS
+def test_command_layout_sense_and_gains_are_one_copy_shared_by_controller_and_environments():
+    """The command columns, Sense, empty_command and the stiff-box gains exist once (isocull.haptics.protocol):
+    the controller, the environments and the stiff box use those very objects, and the layout is the
+    documented one (x_e 0–2, mask 3–5, Kp 6/7, Kd 8/9, Kb 10/11, f_ext 12–14, brake 15)."""
+    env = pytest.importorskip("isocull.haptics.environments")
+    box = pytest.importorskip("isocull.haptics.environments.box")
+    assert env.Sense is P.Sense and env.empty_command is P.empty_command and env.STIFF_BOX is P.STIFF_BOX
+    assert (P.CMD_XE, P.CMD_MASK, P.CMD_KP_H, P.CMD_KP_V, P.CMD_KD_H, P.CMD_KD_V, P.CMD_KB_H, P.CMD_KB_V,
+            P.CMD_FEXT, P.CMD_BRAKE, P.CMD_WIDTH) == (0, 3, 6, 7, 8, 9, 10, 11, 12, 15, 16)
+    g = P.STIFF_BOX
+    assert (g.kp_h, g.kp_v, g.kd_h, g.kd_v, g.kb_h, g.kb_v) == P.THESIS_BOX_GAINS == (3.0, 2.1, 0.05, 0.02, 6.0, 3.0)
+    assert tuple(box.StiffBox().gains) == P.THESIS_BOX_GAINS
+    st = C.init(C.ControllerParams(), GEO, q_at(HOME), 0.0)
+    _, sense = C.measure(st, C.ControllerParams().to_array(), GEO, q_at(HOME), DT)
+    assert type(sense) is P.Sense
+
+
+def test_pd_force_is_actuates_pd_b_law_on_random_states():
+    """pd_force (the PD+B law called from Python, e.g. by the dry run) gives exactly the tip forces
+    actuate commands (no gravity, no rate limit) on 2000 random states and commands: contact on/off,
+    onset or not, braking enabled or not, moving into or out of the surface, re-armed or not."""
+    rng = np.random.default_rng(7)
+    params = C.ControllerParams(force_rate_limit=np.inf, brake_rearm=0.02)
+    p = params.to_array()
+    base = C.init(params, GEO, q_at(HOME), 0.0)
+    fired = 0
+    for _ in range(2000):
+        cmd = P.empty_command()
+        cmd[:, P.CMD_XE:P.CMD_XE + 3] = rng.uniform(-0.5, 0.5, (2, 3))
+        cmd[:, P.CMD_MASK:P.CMD_MASK + 3] = rng.integers(0, 2, (2, 3))
+        cmd[:, P.CMD_KP_H:P.CMD_KB_V + 1] = rng.uniform(0.0, 6.0, (2, 6))
+        cmd[:, P.CMD_FEXT:P.CMD_FEXT + 3] = rng.uniform(-1.0, 1.0, (2, 3))
+        cmd[:, P.CMD_BRAKE] = rng.integers(0, 2, 2)
+        vel = rng.uniform(-10.0, 10.0, (2, 3))
+        contact = rng.integers(0, 2, (2, 3)).astype(float)
+        released = rng.choice([0.0, 0.005, 0.019, 0.02, 0.5, 1e9], (2, 3))
+        st = base._replace(vel=vel, contact=contact, released=released)
+        out, _ = C.actuate(st, p, cmd)
+        f = C.pd_force(cmd, vel, contact, released, params.brake_rearm)
+        np.testing.assert_array_equal(out.f_prev, f)
+        plain = C.pd_force(cmd, vel, np.ones((2, 3)), released, params.brake_rearm)  # no onset: no pulse
+        fired += int(np.any(f != plain))
+    assert fired > 100  # the braking branch was exercised
 
 
 def test_braking_pulse_rearms_only_after_brake_rearm_out_of_contact():

@@ -9,10 +9,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-import isocull.haptics as haptics_pkg
 from isocull.errors import StudyError
 from isocull.haptics import datasheet as dsm
-from isocull.haptics.datasheet import (D_82, THESIS, Datasheet, DatasheetInputs, datasheet, main_datasheet,
+from isocull.cli.haptics import main_datasheet
+from isocull.haptics.datasheet import (D_82, THESIS, Datasheet, DatasheetInputs, datasheet,
                                        pd_limits, pd_readings, resolution_readings, torque_map, workspace_extents)
 from isocull.haptics.pen import HOME, PenDesign
 
@@ -253,10 +253,13 @@ def test_minimum_ft_from_static_friction_by_virtual_work():
 
 
 def test_without_the_link_mass_model_rows_are_not_computed(monkeypatch):
-    """If isocull.haptics.device cannot be imported, the model rows say so (and carry that explanation)."""
-    for name in ("device", "mjmodel"):
-        monkeypatch.setitem(sys.modules, f"isocull.haptics.{name}", None)
-        monkeypatch.delattr(haptics_pkg, name, raising=False)
+    """If the simulated pen (isocull.haptics.sim) cannot be imported, the model rows say so (and carry
+    that explanation)."""
+    import isocull.haptics.sim as sim_pkg
+
+    for name in ("device", "mjmodel", "weight"):
+        monkeypatch.setitem(sys.modules, f"isocull.haptics.sim.{name}", None)
+        monkeypatch.delattr(sim_pkg, name, raising=False)
     ds = datasheet(DESIGN, mass="model")
     assert all(r.status == "not computed" for r in _rows(ds, "effective mass"))
     uw = [r for r in ds.rows if r.name == "unbalanced weight"][0]

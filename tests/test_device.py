@@ -6,10 +6,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from isocull.haptics import mjmodel as mj
-from isocull.haptics.device import (Device, Hand, SimulatedPen, joint_pd_policy, realtime_factor, run,
-                                    unbalanced_weight, workspace_poses)
+from isocull.haptics.loop import joint_pd_policy, run
 from isocull.haptics.pen import HOME, PenDesign, tip_jacobian, tips_from_joints
+from isocull.haptics.protocol import Device
+from isocull.haptics.sim import mjmodel as mj
+from isocull.haptics.sim.device import SimulatedPen
+from isocull.haptics.sim.hand import Hand
+from isocull.haptics.sim.weight import realtime_factor, unbalanced_weight, workspace_poses
 
 DESIGN = PenDesign()
 
@@ -215,7 +218,7 @@ def test_pd_policy_holds_home_against_gravity():
     pd = joint_pd_policy(q0, feedforward=dev.holding_torques(HOME))
     tr = run(dev, lambda q, t: (pd(q, t), {"penetration": t}), 0.3)
     assert tr.q.shape == (300, 6) and np.abs(tr.tips.mean(axis=1) - HOME).max() < 0.05
-    assert np.allclose(tr.info["penetration"], tr.t) and tr.hand_force is None
+    assert np.allclose(tr["penetration"], tr.t) and "hand_force" not in tr
 
 
 def test_hand_wrench_is_a_spring_damper():

@@ -11,8 +11,9 @@ from isocull.haptics.environments import (
     STIFF_BOX, Environment, ExcavatorEnvironment, PencilEnvironment, ResetButton, ScalpelEnvironment, Script,
     Sense, demo_script, dry_run, make_environment, pd_force,
 )
-from isocull.haptics.environments.base import (
-    BOTTOM, COL_BRAKE, COL_KB_H, COL_KB_V, COL_KP_H, COL_KP_V, FEXT, MASK, TOP, XE, N_COLS, BoundingBox, empty_command,
+from isocull.haptics.environments.base import BoundingBox
+from isocull.haptics.protocol import (
+    BOTTOM, CMD_BRAKE, CMD_KB_H, CMD_KB_V, CMD_KP_H, CMD_KP_V, CMD_WIDTH, FEXT, MASK, TOP, XE, empty_command,
 )
 
 UP = (0.0, 1.0, 0.0)
@@ -45,7 +46,7 @@ def test_empty_command_and_pd_force_reference():
     """empty_command is (2, 16) zeros; pd_force gives Kp·x_e − Kd·v on contact axes, the braking
     pulse −Kb·v only on the cycle a braked contact starts, and f_ext everywhere."""
     cmd = empty_command()
-    assert cmd.shape == (2, N_COLS) and not cmd.any()
+    assert cmd.shape == (2, CMD_WIDTH) and not cmd.any()
     STIFF_BOX.write(cmd, BOTTOM)
     cmd[BOTTOM, 4], cmd[BOTTOM, 1] = 1.0, 0.2        # vertical contact, 2 mm deep
     cmd[TOP, FEXT] = (0.1, 0.2, 0.3)
@@ -62,9 +63,9 @@ def test_empty_command_and_pd_force_reference():
 def test_column_layout_and_plain_sequences():
     """The command columns are the shared layout (x_e 0–2, mask 3–5, Kp 6/7, Kd 8/9, Kb 10/11,
     f_ext 12–14, brake 15), and a Sense of plain sequences works like one of arrays."""
-    from isocull.haptics.environments import base
-    assert (base.COL_XE, base.COL_MASK, base.COL_KP_H, base.COL_KP_V, base.COL_KD_H, base.COL_KD_V, base.COL_KB_H,
-            base.COL_KB_V, base.COL_FEXT, base.COL_BRAKE, base.N_COLS) == (0, 3, 6, 7, 8, 9, 10, 11, 12, 15, 16)
+    from isocull.haptics import protocol as base
+    assert (base.CMD_XE, base.CMD_MASK, base.CMD_KP_H, base.CMD_KP_V, base.CMD_KD_H, base.CMD_KD_V, base.CMD_KB_H,
+            base.CMD_KB_V, base.CMD_FEXT, base.CMD_BRAKE, base.CMD_WIDTH) == (0, 3, 6, 7, 8, 9, 10, 11, 12, 15, 16)
     for env in (PencilEnvironment(), ScalpelEnvironment(), ExcavatorEnvironment()):
         t1, t2 = pen((0.3, -2.4, 19.0))
         v = (1.0, -2.0, 0.5)
@@ -167,12 +168,12 @@ def test_lead_brakes_and_eraser_never_does():
     env = PencilEnvironment()
     v = (0.0, -5.0, 0.0)
     lead = at(env, (0.0, -2.2, 20.0), v=v)            # lead 0.2 cm into the floor
-    assert lead[BOTTOM, COL_BRAKE] == 1.0 and lead[BOTTOM, COL_KB_V] == 3.0 and lead[BOTTOM, 4] == 1.0
+    assert lead[BOTTOM, CMD_BRAKE] == 1.0 and lead[BOTTOM, CMD_KB_V] == 3.0 and lead[BOTTOM, 4] == 1.0
     f = pd_force(lead, np.array([v, v]), np.zeros((2, 3), bool))
     assert f[BOTTOM, 1] == pytest.approx(2.1 * 0.2 + 0.02 * 5 + 3.0 * 5)
     er = at(env, (0.0, 2.2, 20.0), v=(0.0, 5.0, 0.0))  # eraser 0.2 cm into the ceiling
-    assert er[TOP, 4] == 1.0 and er[TOP, COL_BRAKE] == 0.0 and er[TOP, COL_KB_H] == er[TOP, COL_KB_V] == 0.0
-    assert er[TOP, COL_KP_H] < er[BOTTOM, COL_KP_H] and er[TOP, COL_KP_V] < er[BOTTOM, COL_KP_V]
+    assert er[TOP, 4] == 1.0 and er[TOP, CMD_BRAKE] == 0.0 and er[TOP, CMD_KB_H] == er[TOP, CMD_KB_V] == 0.0
+    assert er[TOP, CMD_KP_H] < er[BOTTOM, CMD_KP_H] and er[TOP, CMD_KP_V] < er[BOTTOM, CMD_KP_V]
     f = pd_force(er, np.array([(0, 5.0, 0), (0, 5.0, 0)]), np.zeros((2, 3), bool))
     assert f[TOP, 1] == pytest.approx(1.05 * -0.2 - 0.01 * 5)     # PD only
 
@@ -276,7 +277,7 @@ def test_scalpel_both_ends_brake_on_the_box():
     env = ScalpelEnvironment()
     cmd = at(env, (6.5, 0.0, 20.0), axis=(0.2, 1.0, 0.0))            # handle end into the +x wall
     assert cmd[TOP, 3] == 1.0 and cmd[TOP, XE][0] < 0
-    assert cmd[TOP, COL_BRAKE] == cmd[BOTTOM, COL_BRAKE] == 1.0 and cmd[TOP, COL_KB_H] == 6.0
+    assert cmd[TOP, CMD_BRAKE] == cmd[BOTTOM, CMD_BRAKE] == 1.0 and cmd[TOP, CMD_KB_H] == 6.0
 
 
 def test_scalpel_cuts_appear_and_clear_on_reset():
@@ -384,7 +385,7 @@ def test_excavator_reach_limits_push_back():
     X, Y, Z = m.to_machine(0.0, -3.0, 23.0)
     back = np.array([0.0, m.pivot_h - Y, m.pivot_r - Z])          # toward the boom pivot
     f = pd_force(cmd, np.zeros((2, 3)), cmd[:, MASK] > 0.5).sum(axis=0)
-    assert np.dot(f, back) > 0 and cmd[BOTTOM, COL_BRAKE] == 1.0
+    assert np.dot(f, back) > 0 and cmd[BOTTOM, CMD_BRAKE] == 1.0
     over = (math.hypot(Z - m.pivot_r, Y - m.pivot_h) - m.reach) / m.scale         # device cm past the limit
     assert np.linalg.norm(cmd[BOTTOM, XE]) == pytest.approx(over)
     cmd = at(env, (0.0, 0.0, 17.0))                              # 2 m from the swing axis < 2.2 m
@@ -438,8 +439,8 @@ def test_demos_run_through_dry_run():
     peak = int(np.argmax(n))
     assert 0 < n[peak:][n[peak:] > 0].min() < 0.8 * n.max()      # partly erased before the reset
     assert tr.mask[:, BOTTOM, 1].any() and tr.mask[:, TOP, 1].any()
-    assert tr.cmd[:, BOTTOM, COL_BRAKE].all() and not tr.cmd[:, TOP, COL_BRAKE].any()   # the eraser never brakes
-    assert np.abs(tr.force[:, BOTTOM, 1]).max() > 0.3 and tr.cmd.shape == (len(tr.t), 2, N_COLS)
+    assert tr.cmd[:, BOTTOM, CMD_BRAKE].all() and not tr.cmd[:, TOP, CMD_BRAKE].any()   # the eraser never brakes
+    assert np.abs(tr.force[:, BOTTOM, 1]).max() > 0.3 and tr.cmd.shape == (len(tr.t), 2, CMD_WIDTH)
 
     env = ScalpelEnvironment()
     tr = dry_run(env, demo_script("scalpel"), probe=lambda e: e.state.n_cuts)

@@ -1,4 +1,4 @@
-"""The closed haptic loop (isocull.haptics.session), §8.6's corner test and §8.5's scripted demos."""
+"""The closed haptic loop (isocull.haptics.loop), §8.6's corner test and §8.5's scripted demos."""
 
 from __future__ import annotations
 
@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 
 from isocull.cli.main import main
-from isocull.haptics import control
 from isocull.haptics.corner import TOO_STIFF, run_corner, stability
-from isocull.haptics.device import SimulatedPen
+from isocull.haptics.environments.box import StiffBox
+from isocull.haptics.loop import Simulation
 from isocull.haptics.pen import HOME, PenDesign
-from isocull.haptics.session import Simulation, StiffBox, gravity_fit, linkage_weight_forces
+from isocull.haptics.protocol import THESIS_BOX_GAINS
+from isocull.haptics.sim.device import SimulatedPen
+from isocull.haptics.sim.weight import gravity_fit, linkage_weight_forces
 
 
 def test_linkage_weight_forces_hold_each_pantograph_alone():
@@ -39,7 +41,7 @@ def test_pressing_the_floor_gives_kp_times_depth_and_the_hand_feels_it():
     r = sim.record.arrays()
     depth = StiffBox().lo[1] - r["true_t1"][-1][1]
     assert 0.2 < depth < 0.8
-    assert r["f1"][-1][1] == pytest.approx(control.THESIS_BOX_GAINS[1] * depth, rel=0.05)
+    assert r["f1"][-1][1] == pytest.approx(THESIS_BOX_GAINS[1] * depth, rel=0.05)
     pen_g = sim.device.model.body_subtreemass[sim.device.model.body("pen").id] * 9.81
     assert -r["hand_force"][-1][1] + pen_g == pytest.approx(r["f1"][-1][1] + r["f2"][-1][1], abs=0.15)
     snap = sim.snapshot()

@@ -23,7 +23,8 @@ import pytest
 from browser import playwright_and_chromium
 
 from isocull.haptics import viewer
-from isocull.haptics.viewer import KinematicSimulation, ViewerServer, main_view, replay_html
+from isocull.cli.haptics import main_view
+from isocull.haptics.viewer import KinematicSimulation, ViewerServer, replay_html
 
 ROOT = Path(__file__).resolve().parents[1]
 FIGURE = ROOT / "docs" / "figures" / "viewer-pencil.png"
@@ -242,7 +243,7 @@ def test_cli_bad_input_names_the_option(tmp_path, capsys, monkeypatch):
 
 def test_cli_live_falls_back_to_the_kinematic_stand_in(monkeypatch, capsys):
     seen = {}
-    monkeypatch.setitem(sys.modules, "isocull.haptics.session", None)
+    monkeypatch.setitem(sys.modules, "isocull.haptics.loop", None)
     monkeypatch.setattr(viewer, "serve", lambda sim, port, open_browser: seen.update(sim=sim, port=port, ob=open_browser))
     assert main_view(_args(port=0)) == 0
     assert isinstance(seen["sim"], KinematicSimulation) and seen["ob"] is False and seen["port"] == 0
@@ -375,7 +376,7 @@ def test_browser_live_viewer_on_the_simulated_pen(browser, tmp_path):
     1 cm below the floor through the page's API gives a reaction force of about Kp_v × depth on the
     page's force readout, marks appear, and the page logs no errors. Screenshot saved (and, with
     ISOCULL_SCREENSHOT set, docs/figures/viewer-pencil-live.png)."""
-    from isocull.haptics.session import Simulation
+    from isocull.haptics.loop import Simulation
 
     srv = ViewerServer(Simulation("pencil"), 0).start()
     pg = _Page(browser)

@@ -1,16 +1,22 @@
 """Command line for the haptic pen (chapters 6 and 8): ``isocull device …`` and ``isocull haptics …``.
 
-Registered by :mod:`isocull.cli.main`; each command imports its module lazily (MuJoCo and the
-controller compile only when used). Exit codes as in :mod:`isocull.cli.main`: 0 success, 1 a check
-that fails (an unstable contact run, a datasheet row that neither matches nor is explained),
-2 bad input.
+Registered by :mod:`isocull.cli.main`; the argument parsers and the entry points of
+:mod:`isocull.haptics` (which imports neither this layer nor :mod:`isocull.viz`): each command
+imports what it needs lazily (MuJoCo and the controller compile only when used). Exit codes as in
+:mod:`isocull.cli.main`: 0 success, 1 a check that fails (an unstable contact run, a datasheet
+row that neither matches nor is explained), 2 bad input.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
+from pathlib import Path
 
-__all__ = ["add_parsers", "dispatch"]
+from isocull.errors import StudyError
+
+__all__ = ["add_parsers", "dispatch", "load_record", "main_corner", "main_datasheet", "main_demo", "main_view"]
 
 ENVIRONMENTS = ("pencil", "scalpel", "excavator")
 
@@ -49,17 +55,201 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 def dispatch(args: argparse.Namespace) -> int:
     """Run a ``device`` or ``haptics`` command; returns the exit code."""
     if args.cmd == "device":
-        from isocull.haptics.datasheet import main_datasheet
-
         return main_datasheet(args)
     if args.haptics_cmd == "corner":
-        from isocull.haptics.corner import main_corner
-
         return main_corner(args)
     if args.haptics_cmd == "demo":
-        from isocull.haptics.demo import main_demo
-
         return main_demo(args)
-    from isocull.haptics.viewer import main_view
-
     return main_view(args)
+
+
+def main_datasheet(args: argparse.Namespace) -> int:
+    """CLI entry: ``args.design`` or ``args.study_result`` (a path or None), ``args.json`` (bool).
+
+    Prints the table (or the JSON) and returns 0; a bad input prints ``error: field = value: reason``
+    on stderr and returns 2.
+    """
+    from isocull.haptics.datasheet import datasheet
+    from isocull.haptics.pen import PenDesign
+
+    try:
+        given = [(k, p) for k in ("design", "study_result") if (p := getattr(args, k, None)) is not None]
+        if len(given) > 1:
+            raise StudyError("study_result", given[1][1], "give either design or study_result, not both")
+        design = PenDesign()
+        if given:
+            try:
+                design = PenDesign.from_file(given[0][1])
+            except StudyError as e:
+                raise StudyError(given[0][0] if e.field == "design" else e.field, e.value, e.reason) from None
+        ds = datasheet(design)
+    except StudyError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(json.dumps(ds.to_dict(), indent=2, ensure_ascii=False) if getattr(args, "json", False) else ds.table(),
+          end="\n" if getattr(args, "json", False) else "")
+    return 0
+
+
+def main_corner(args: argparse.Namespace) -> int:
+    """``isocull haptics corner [--plots DIR] [--json] [--gains thesis|too-stiff|both]``.
+
+    Exit code 0 when the thesis's gains pass and the too-stiff set fails (the check
+    discriminates), 1 otherwise.
+    """
+    from isocull.haptics.corner import BOUNCE_S, CHATTER_MAX, DECAY_MAX, ENERGY_TOL, PHASES, TOO_STIFF, run_corner
+    from isocull.haptics.protocol import THESIS_BOX_GAINS
+
+    sets = {"thesis": THESIS_BOX_GAINS, "too-stiff": TOO_STIFF}
+    chosen = list(sets) if args.gains == "both" else [args.gains]
+    runs = [run_corner(sets[k], k) for k in chosen]
+    expected = {"thesis": True, "too-stiff": False}
+    ok = all(r.stable == expected[r.label] for r in runs)
+    plots: list[str] = []
+    if args.plots:
+        from isocull.viz.haptics import corner_figures
+
+        plots = corner_figures(runs, args.plots)
+    report = {"test": "§8.6 hard contact in the stiff box's corner", "phases": [list(p) for p in PHASES],
+              "criteria": {"decay_ratio_median_max": DECAY_MAX, "bounces_per_s_max": CHATTER_MAX, "bounce_window_s": BOUNCE_S,
+                           "energy_into_hand_max_fraction": ENERGY_TOL},
+              "runs": [r.to_dict() for r in runs], "as_expected": ok, "plots": plots}
+    if args.json:
+        print(json.dumps(report, default=float))
+    else:
+        for r in runs:
+            f = r.figures
+            print(f"{r.label} gains {r.gains}: {'STABLE' if r.stable else 'UNSTABLE'}")
+            pk = ", ".join(f"{k} {v:.3f}" for k, v in f["peak_penetration_cm"].items())
+            print(f"  peak penetration (cm): {pk}")
+            print(f"  decay after impacts: median {f['decay_ratio_median']:.3f} (≤ {DECAY_MAX}), "
+                  f"{f['impacts_measured']} of {f['impacts']} impacts measured")
+            print(f"  bounces while pressing (contact lost and regained within {BOUNCE_S * 1e3:.0f} ms): "
+                  f"{f['bounces_per_s_pressing']:.2f}/s (≤ {CHATTER_MAX})")
+            print(f"  energy into the hand: {f['energy_into_hand_Ncm']:.3f} N·cm of {f['energy_exchanged_Ncm']:.2f} "
+                  f"exchanged (≤ {f['energy_tolerance_Ncm']:.3f}): {'passive' if f['passive'] else 'ACTIVE'}")
+        for p in plots:
+            print(f"wrote {p}")
+        print("as expected (thesis stable, too-stiff unstable)" if ok else "NOT as expected", file=sys.stdout)
+    return 0 if ok else 1
+
+
+def main_demo(args: argparse.Namespace) -> int:
+    """``isocull haptics demo ENV [--plots DIR] [--json] [--record FILE]``."""
+    from isocull.haptics.demo import FRAME_DT, run_demo
+
+    r = run_demo(args.env, frames=bool(args.record))
+    report = {"env": r["env"], "duration_s": r["duration_s"], "summary": r["summary"], "faults": r["faults"],
+              "peak_force_N": r["peak_force_N"]}
+    if args.plots:
+        from isocull.viz.haptics import environment_figure
+
+        t = r["record"]["t"]
+        extra = {k: (t, v) for k, v in r["traces"].items()}
+        report["plot"] = environment_figure(args.env, r["record"], extra, Path(args.plots) / f"haptics-{args.env}.png")
+    if args.record:
+        rec = {"env": args.env, "period": 1e-3, "frame_dt": FRAME_DT, "frames": r["frames"]}
+        try:
+            Path(args.record).write_text(json.dumps(rec))
+        except OSError as e:
+            print(f"error: --record = {args.record!r}: {e}", file=sys.stderr)
+            return 2
+        report["record"] = args.record
+    if args.json:
+        print(json.dumps(report, default=float))
+    else:
+        print(f"{args.env}: {r['duration_s']:.1f} s scripted run through the simulated pen")
+        for k, v in r["summary"].items():
+            print(f"  {k}: {v}")
+        print(f"  peak reaction force: bottom {r['peak_force_N']['bottom']:.2f} N, top {r['peak_force_N']['top']:.2f} N; "
+              f"controller faults: {r['faults']}")
+        for k in ("plot", "record"):
+            if k in report:
+                print(f"wrote {report[k]}")
+    return 0 if r["faults"] == 0 else 1
+
+
+def load_record(path: str) -> dict:
+    """Read and check a recorded run; raises StudyError naming ``--record`` and the path."""
+    from isocull.haptics.viewer import check_record
+
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise StudyError("--record", path, "no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise StudyError("--record", path, f"cannot read it ({exc})") from None
+    try:
+        record = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise StudyError("--record", path, f"not valid JSON ({exc})") from None
+    try:
+        check_record(record)
+    except ValueError as exc:
+        raise StudyError("--record", path, f"not a recorded run: {exc}") from None
+    return record
+
+
+def _error(msg: str) -> int:
+    print(f"error: {msg}", file=sys.stderr)
+    return 2
+
+
+def main_view(args: argparse.Namespace) -> int:
+    """``isocull haptics view ENV [--port N] [--no-browser] [--record FILE] [--html OUT]``."""
+    from isocull.haptics import viewer
+
+    env = args.env
+    record_path = getattr(args, "record", None)
+    html_out = getattr(args, "html", None)
+    if html_out:
+        if record_path:
+            try:
+                record = load_record(record_path)
+            except StudyError as exc:
+                return _error(str(exc))
+            if record.get("env") not in (None, env):
+                print(f"note: {record_path} records {record.get('env')!r}, not {env!r}; replaying it as is",
+                      file=sys.stderr)
+        else:
+            try:
+                from isocull.haptics.demo import record_demo
+            except ImportError as exc:
+                return _error(f"--html {html_out}: no --record FILE given and the scripted demo is not "
+                              f"available (isocull.haptics.demo.record_demo: {exc}); record a run with "
+                              f"`isocull haptics demo {env} --record FILE` and pass --record FILE")
+            record = record_demo(env)
+        try:
+            page = viewer.replay_html(record)
+        except ValueError as exc:
+            return _error(f"--record {record_path or '(demo)'}: not a recorded run: {exc}")
+        try:
+            Path(html_out).write_text(page, encoding="utf-8")
+        except OSError as exc:
+            return _error(f"--html = {html_out!r}: cannot write it ({exc})")
+        frames = record["frames"]
+        print(f"wrote {html_out}: {len(frames)} frames of {record.get('env', env)!r}, "
+              f"{float(frames[-1].get('t', 0.0)):.2f} s; open it in a browser")
+        return 0
+    if record_path:
+        return _error(f"--record = {record_path!r}: only used with --html OUT (the live viewer has no replay)")
+    port = args.port
+    if not isinstance(port, int) or not 0 <= port <= 65535:
+        return _error(f"--port = {port!r}: must be 0..65535")
+    try:
+        from isocull.haptics.loop import Simulation as SessionSimulation
+    except ImportError as exc:
+        print(f"warning: the simulated device is not available (isocull.haptics.loop: {exc}); "
+              "using the kinematic stand-in: the pen follows the hand, a floor at y = -9 cm pushes back "
+              "at 3 N/cm", file=sys.stderr)
+        sim: viewer.Simulation = viewer.KinematicSimulation(env)
+    else:
+        try:
+            sim = SessionSimulation(env)
+        except StudyError as exc:
+            return _error(str(exc))
+    try:
+        viewer.serve(sim, port=port, open_browser=not getattr(args, "no_browser", False))
+    except OSError as exc:
+        return _error(f"--port = {port}: cannot listen on 127.0.0.1:{port} ({exc})")
+    return 0

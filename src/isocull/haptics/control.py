@@ -9,10 +9,12 @@ a 200 Hz slow loop refreshes the Jacobians. §8.6 demonstrates it on a stiff vir
 Each cycle is a pure function of its inputs and an explicit :class:`ControllerState` (a
 numba-friendly NamedTuple; a new state is returned, the input one is never mutated):
 
-* two-phase, for any environment: ``state, sense = measure(state, p, geo, q, t)``, the
-  environment fills a command ``cmd`` (see :func:`empty_command` for the fixed (2, 16) layout)
-  from ``sense``, then ``state, tau = actuate(state, p, cmd)``;
-* one call for §8.6's stiff box: ``state, tau = step(state, p, geo, q, t, lo, hi, gains)``.
+``state, sense = measure(state, p, geo, q, t)``, the environment turns ``sense`` into a command
+``cmd`` (the (2, 16) layout of :mod:`isocull.haptics.protocol`), then
+``state, tau = actuate(state, p, cmd)``. The PD+B law itself is :func:`pd_b_force`, once: the
+controller calls it inside :func:`actuate`, Python (e.g. a kinematic dry run) through
+:func:`pd_force`. One compiled call for §8.6's stiff box, for the benchmark, is
+:func:`isocull.haptics.bench.step`.
 
 ``p`` is ``ControllerParams(...).to_array()`` and ``geo`` is ``PenDesign().geometry()``; units
 cm, s, N, N·cm, rad. Base frame as in :mod:`isocull.haptics.pen`: j (axis 1) vertical, gravity −j.
@@ -29,7 +31,6 @@ bypass the rate limit and reset its memory, so forces ramp up again from zero af
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 from typing import Any, Callable, NamedTuple
 
@@ -38,32 +39,17 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from isocull.errors import StudyError
-from isocull.haptics.pen import HOME, PenDesign, joint_torques, tip_jacobian, tips_from_joints
+from isocull.haptics.pen import joint_torques, tip_jacobian, tips_from_joints
+from isocull.haptics.protocol import (
+    CMD_BRAKE, CMD_FEXT, CMD_KB_H, CMD_KD_H, CMD_KP_H, CMD_MASK, CMD_WIDTH, CMD_XE, Sense,
+)
 
-__all__ = ["CMD_BRAKE", "CMD_FEXT", "CMD_KB_H", "CMD_KB_V", "CMD_KD_H", "CMD_KD_V", "CMD_KP_H", "CMD_KP_V",
-           "CMD_MASK", "CMD_WIDTH", "CMD_XE", "ControllerParams", "ControllerState", "FAULT_NONFINITE", "FAULT_OK",
-           "FAULT_WATCHDOG", "PARAMS_SIZE", "Sense", "THESIS_BOX_GAINS", "actuate", "bench_step", "box_command",
-           "clear_fault", "empty_command", "fit_gravity", "gravity_forces", "init", "measure", "step"]
-
-# -- the environment command: float64 (2, 16), row 0 the bottom tip t1, row 1 the top tip t2 ----
-CMD_XE = 0  #: columns 0–2: position error x_e = x_d − x per base axis (cm; zero off contact)
-CMD_MASK = 3  #: columns 3–5: contact mask per base axis (1.0: in contact, PD+B active)
-CMD_KP_H = 6  #: proportional gain, horizontal axes i, k (N/cm)
-CMD_KP_V = 7  #: proportional gain, vertical axis j (N/cm)
-CMD_KD_H = 8  #: damping gain, horizontal (N·s/cm)
-CMD_KD_V = 9  #: damping gain, vertical (N·s/cm)
-CMD_KB_H = 10  #: braking gain, horizontal (N·s/cm)
-CMD_KB_V = 11  #: braking gain, vertical (N·s/cm)
-CMD_FEXT = 12  #: columns 12–14: extra force added as is (N): friction, tissue damping, buttons, loads
-CMD_BRAKE = 15  #: 1.0: the braking pulse is enabled for this tip
-CMD_WIDTH = 16
+__all__ = ["ControllerParams", "ControllerState", "FAULT_NONFINITE", "FAULT_OK", "FAULT_WATCHDOG", "PARAMS_SIZE",
+           "actuate", "clear_fault", "fit_gravity", "gravity_forces", "init", "measure", "pd_b_force", "pd_force"]
 
 FAULT_OK = 0
 FAULT_NONFINITE = 1  #: a NaN/inf or failed kinematics anywhere; latches until clear_fault
 FAULT_WATCHDOG = 2  #: a missed cycle; this cycle only
-
-#: §8.6's stiff box: (Kp_h, Kp_v, Kd_h, Kd_v, Kb_h, Kb_v) = 3, 2.1 N/cm; 0.05, 0.02 N·s/cm; 6, 3 N·s/cm
-THESIS_BOX_GAINS = (3.0, 2.1, 0.05, 0.02, 6.0, 3.0)
 
 # -- the flat params vector (ControllerParams.to_array) --------------------------------------
 _P_PERIOD, _P_DIV, _P_CUTOFF, _P_RATE, _P_WATCHDOG = range(5)
@@ -203,21 +189,6 @@ class ControllerState(NamedTuple):
     released: Any
 
 
-class Sense(NamedTuple):
-    """What :func:`measure` hands the environment (copies): the time stamp ``t`` (s), the tips ``t1``
-    (bottom), ``t2`` (top) in cm and their filtered velocities ``v1``, ``v2`` in cm/s, each (3,).
-
-    The fields are those of :class:`isocull.haptics.environments.base.Sense`, so an environment's
-    ``command(sense)`` takes it as is.
-    """
-
-    t: float
-    t1: Any
-    t2: Any
-    v1: Any
-    v2: Any
-
-
 def init(params: ControllerParams | NDArray[np.float64], geo: ArrayLike, q0: ArrayLike, t0: float) -> ControllerState:
     """The state at joints ``q0`` and time ``t0``: tips from the DK, zero velocity, Jacobians at q0.
 
@@ -245,11 +216,6 @@ def clear_fault(state: ControllerState) -> ControllerState:
     return state._replace(tips=state.tips.copy(), vel=state.vel.copy(), J=state.J.copy(),
                           contact=state.contact.copy(), f_prev=np.zeros((2, 3)), fault=FAULT_OK,
                           saturated=state.saturated.copy())
-
-
-def empty_command() -> NDArray[np.float64]:
-    """A zero command (2, 16): no contact, no gains, no extra force, braking off (layout: ``CMD_*``)."""
-    return np.zeros((2, CMD_WIDTH))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -345,14 +311,57 @@ def gravity_forces(p: NDArray[np.float64], tips: NDArray[np.float64]) -> NDArray
 
 
 @njit(cache=True, error_model="numpy")
-def actuate(state, p, cmd):
-    """The fast loop's acting half (§8.4, Figs 8.6–8.8): PD+B contact force, gravity, rate limit, Jᵀ, saturation.
+def pd_b_force(cmd, vel, contact, released, rearm, f):
+    """Fig 8.8's PD+B law (§8.4) into ``f`` (2, 3), N: the one implementation (see :func:`pd_force`).
 
     Per tip and base axis a (vertical: a = 1): f_a = mask_a (Kp_a x_e,a − Kd_a v_a) + b_a + f_ext,a,
     where the braking pulse b_a = −Kb_a v_a [64] acts only on the cycle the contact on that axis
-    starts (mask 0 → 1) after at least ``brake_rearm`` out of contact, when braking is enabled and
-    the tip moves into the surface (v_a x_e,a < 0). Then the tip's gravity compensation, the force-rate limit, τ_p = J_pᵀ f_p with
-    the cached Jacobians, and saturation to ±torque_limits. A fault gives zero torque.
+    starts (``contact`` ≤ 0.5 the cycle before, mask > 0.5 now) after at least ``rearm`` s out of
+    contact (``released``), when braking is enabled and the tip moves into the surface
+    (v_a x_e,a < 0).
+
+    Args:
+        cmd: (2, 16) the command (layout: ``CMD_*``); vel: (2, 3) tip velocities, cm/s.
+        contact: (2, 3) the previous cycle's contact mask; released: (2, 3) s out of contact.
+        rearm: the re-arm time ``brake_rearm``, s; f: (2, 3) output.
+    """
+    for i in range(2):
+        brake = cmd[i, CMD_BRAKE] > 0.5
+        for a in range(3):
+            v = vel[i, a]
+            xe = cmd[i, CMD_XE + a]
+            m = cmd[i, CMD_MASK + a]
+            off = 1 if a == _VERTICAL else 0
+            fa = m * (cmd[i, CMD_KP_H + off] * xe - cmd[i, CMD_KD_H + off] * v)
+            if brake and m > 0.5 and contact[i, a] <= 0.5 and v * xe < 0.0 and released[i, a] >= rearm:
+                fa -= cmd[i, CMD_KB_H + off] * v
+            f[i, a] = fa + cmd[i, CMD_FEXT + a]
+
+
+def pd_force(cmd: ArrayLike, v: ArrayLike, prev_mask: ArrayLike, released: ArrayLike | None = None,
+             rearm: float = 0.0) -> NDArray[np.float64]:
+    """The tip forces (2, 3), N, a command asks for: :func:`pd_b_force` called from Python.
+
+    Args:
+        cmd: the (2, 16) command; v: (2, 3) tip velocities, cm/s.
+        prev_mask: (2, 3) last cycle's contact mask (bool or 0/1).
+        released: (2, 3) seconds each axis has been out of contact (default: long enough to re-arm).
+        rearm: the braking pulse's re-arm time, s (:attr:`ControllerParams.brake_rearm`).
+    """
+    f = np.empty((2, 3))
+    rel = np.full((2, 3), 1e9) if released is None else np.ascontiguousarray(released, dtype=np.float64)
+    pd_b_force(np.ascontiguousarray(cmd, dtype=np.float64), np.ascontiguousarray(v, dtype=np.float64),
+               np.ascontiguousarray(prev_mask, dtype=np.float64), rel, float(rearm), f)
+    return f
+
+
+@njit(cache=True, error_model="numpy")
+def actuate(state, p, cmd):
+    """The fast loop's acting half (§8.4, Figs 8.6–8.8): PD+B contact force, gravity, rate limit, Jᵀ, saturation.
+
+    The PD+B force of :func:`pd_b_force` (with the state's previous contact mask and re-arm
+    clocks), then the tip's gravity compensation, the force-rate limit, τ_p = J_pᵀ f_p with the
+    cached Jacobians, and saturation to ±torque_limits. A fault gives zero torque.
 
     Args:
         state: the state :func:`measure` returned this cycle (not mutated); p: the params array.
@@ -375,18 +384,8 @@ def actuate(state, p, cmd):
     if fault == FAULT_OK:
         f = np.empty((2, 3))
         rate = p[_P_RATE]
+        pd_b_force(cmd, state.vel, state.contact, state.released, p[_P_REARM], f)
         for i in range(2):
-            brake = cmd[i, CMD_BRAKE] > 0.5
-            for a in range(3):
-                v = state.vel[i, a]
-                xe = cmd[i, CMD_XE + a]
-                m = cmd[i, CMD_MASK + a]
-                off = 1 if a == _VERTICAL else 0
-                fa = m * (cmd[i, CMD_KP_H + off] * xe - cmd[i, CMD_KD_H + off] * v)
-                if (brake and m > 0.5 and state.contact[i, a] <= 0.5 and v * xe < 0.0
-                        and state.released[i, a] >= p[_P_REARM]):
-                    fa -= cmd[i, CMD_KB_H + off] * v
-                f[i, a] = fa + cmd[i, CMD_FEXT + a]
             gj, gk = _gravity_at(p, i, state.tips[i])
             f[i, 1] += gj
             f[i, 2] += gk
@@ -417,51 +416,8 @@ def actuate(state, p, cmd):
     return out, tau
 
 
-@njit(cache=True, error_model="numpy")
-def box_command(lo, hi, gains, t1, t2, cmd):
-    """§8.6's stiff virtual box: fill ``cmd`` (2, 16) for tips t1, t2 inside the box [lo, hi] (cm).
-
-    A tip outside the interior on an axis penetrates that wall: x_e = clamp(x, lo, hi) − x and
-    mask 1 on that axis (else 0). ``gains`` = (Kp_h, Kp_v, Kd_h, Kd_v, Kb_h, Kb_v) for both tips
-    (``THESIS_BOX_GAINS``: §8.6's values); braking enabled; no extra force.
-    """
-    for i in range(2):
-        t = t1 if i == 0 else t2
-        for a in range(3):
-            x = t[a]
-            c = min(max(x, lo[a]), hi[a])
-            cmd[i, CMD_XE + a] = c - x
-            cmd[i, CMD_MASK + a] = 1.0 if c != x else 0.0
-            cmd[i, CMD_FEXT + a] = 0.0
-        for k in range(6):
-            cmd[i, CMD_KP_H + k] = gains[k]
-        cmd[i, CMD_BRAKE] = 1.0
-
-
-@njit(cache=True, error_model="numpy")
-def step(state, p, geo, q, t, lo, hi, gains):
-    """One full fast cycle against §8.6's stiff box: :func:`measure`, :func:`box_command`, :func:`actuate`.
-
-    Returns:
-        (new state, tau (6,) N·cm).
-    """
-    state, sense = measure(state, p, geo, q, t)
-    cmd = np.zeros((2, CMD_WIDTH))
-    box_command(lo, hi, gains, sense.t1, sense.t2, cmd)
-    return actuate(state, p, cmd)
-
-
-@njit(cache=True, error_model="numpy")
-def _step_loop(state, p, geo, qs, t0, lo, hi, gains):
-    """``step`` over the rows of ``qs`` at t0 + k·period inside one compiled call (the bench's kernel time)."""
-    tau = np.zeros(6)
-    for k in range(qs.shape[0]):
-        state, tau = step(state, p, geo, qs[k], t0 + (k + 1) * p[_P_PERIOD], lo, hi, gains)
-    return state, tau
-
-
 # ---------------------------------------------------------------------------------------------
-# gravity fit and bench
+# gravity fit
 
 
 def fit_gravity(holding_force: Callable[[NDArray[np.float64], NDArray[np.float64]], ArrayLike],
@@ -506,38 +462,10 @@ def fit_gravity(holding_force: Callable[[NDArray[np.float64], NDArray[np.float64
     return coeffs, r
 
 
-def bench_step(n: int = 20000, seed: int = 0) -> dict[str, float]:
-    """Time :func:`step` per call (µs, after compilation) at the home pose with small joint noise.
+def __getattr__(name: str) -> Any:
+    """``bench_step``, kept here for :mod:`isocull.bench.suite`: it lives in :mod:`isocull.haptics.bench`."""
+    if name == "bench_step":
+        from isocull.haptics.bench import bench_step
 
-    Thesis box gains; the box's floor 0.05 cm above the bottom tip so the contact path is exercised.
-    ``us_per_step`` is a Python loop calling ``step`` (what a Python driver pays, mostly numba's
-    argument boxing); ``us_per_step_compiled`` the same cycles looped inside one compiled call.
-
-    Returns:
-        {"us_per_step", "us_per_step_compiled", "n", "compile_s", "last_max_torque_ncm", "faults"}.
-    """
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise StudyError("n", n, "must be a positive integer")
-    params = ControllerParams()
-    p = params.to_array()
-    geo = PenDesign().geometry()
-    q0 = PenDesign().joints(HOME)
-    lo = np.array([HOME[0] - 8.0, HOME[1] - PenDesign().l8 + 0.05, HOME[2] - 8.0])
-    hi = np.array([HOME[0] + 8.0, HOME[1] + 10.0, HOME[2] + 8.0])
-    gains = np.array(THESIS_BOX_GAINS)
-    qs = q0 + 1e-4 * np.random.default_rng(seed).standard_normal((n + 1, 6))
-    state = init(params, geo, q0, 0.0)
-    t0 = time.perf_counter()
-    state, tau = step(state, p, geo, qs[0], params.period, lo, hi, gains)
-    compile_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    for k in range(1, n + 1):
-        state, tau = step(state, p, geo, qs[k], (k + 1) * params.period, lo, hi, gains)
-    us = (time.perf_counter() - t0) / n * 1e6
-    t_end = (n + 1) * params.period
-    _step_loop(state, p, geo, qs[:1], t_end, lo, hi, gains)  # compile
-    t0 = time.perf_counter()
-    state, tau = _step_loop(state, p, geo, qs, t_end, lo, hi, gains)
-    us_compiled = (time.perf_counter() - t0) / (n + 1) * 1e6
-    return {"us_per_step": us, "us_per_step_compiled": us_compiled, "n": float(n), "compile_s": compile_s,
-            "last_max_torque_ncm": float(np.max(np.abs(tau))), "faults": float(state.fault_count)}
+        return bench_step
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -10,9 +10,10 @@ and the tip path and reaction force (Fig 8.11), and judges stability by eye ("th
 extraneous oscillations").
 
 Here the same phases are scripted for a simulated hand (a spring-damper, §8.5's user) dragging
-the MuJoCo pen (:mod:`isocull.haptics.device`) under the 1 kHz controller
-(:mod:`isocull.haptics.control`) in :class:`~isocull.haptics.session.StiffBox`, and stability is
-judged by numbers:
+the MuJoCo pen (:mod:`isocull.haptics.sim`) under the 1 kHz controller
+(:mod:`isocull.haptics.control`) in :class:`~isocull.haptics.environments.box.StiffBox`, through
+the one closed loop (:class:`~isocull.haptics.loop.Simulation`), and stability is judged by
+numbers:
 
 * **peak penetration** of the lead into each wall (cm);
 * **decay**: after every impact (a contact onset), the oscillation of the penetration depth
@@ -26,23 +27,24 @@ judged by numbers:
 The run passes when decay, chatter and passivity all hold. A deliberately too-stiff gain set
 (:data:`TOO_STIFF`: ten times the thesis's PD gains, beyond Table 8.1's 16 / 12 N/cm limits) runs
 through the same check, which must report it unstable, so the check can fail.
+``isocull haptics corner`` (:mod:`isocull.cli.haptics`) runs both and draws Figs 8.10 and 8.11.
 """
 
 from __future__ import annotations
 
-import json
-import sys
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from isocull.haptics.control import THESIS_BOX_GAINS
+from isocull.haptics.environments.box import StiffBox
 from isocull.haptics.pen import PenDesign
+from isocull.haptics.protocol import THESIS_BOX_GAINS
 
-__all__ = ["DECAY_MAX", "ENERGY_TOL", "PHASES", "TOO_STIFF", "CornerRun", "corner_script", "main_corner", "run_corner",
-           "stability"]
+__all__ = ["BOUNCE_S", "CHATTER_MAX", "DECAY_MAX", "ENERGY_TOL", "PHASES", "TOO_STIFF", "CornerRun", "corner_script",
+           "run_corner", "stability"]
 
 #: ten times the thesis's PD gains, same damping and braking: beyond Table 8.1's maximum stiffness
 TOO_STIFF = (30.0, 21.0, 0.05, 0.02, 6.0, 3.0)
@@ -61,12 +63,6 @@ PHASES = (("t0–t1 resting on the floor, no hand", 0.0, 1.0),
           ("t3–t4 pressed into the corner", 6.2, 7.5),
           ("t4–t5 knocked around the corner", 7.5, 9.5),
           ("t5–t6 back in free space", 9.5, 10.5))
-
-
-def _box():
-    from isocull.haptics.session import StiffBox
-
-    return StiffBox
 
 
 def corner_script(lo: NDArray[np.float64], l8: float) -> tuple[Any, NDArray[np.float64], NDArray[np.float64]]:
@@ -127,13 +123,14 @@ def corner_script(lo: NDArray[np.float64], l8: float) -> tuple[Any, NDArray[np.f
 
 @dataclass(frozen=True)
 class CornerRun:
-    """One gain set's run: the gains, the stability figures, pass/fail, and the record's arrays."""
+    """One gain set's run: the gains, the stability figures, pass/fail, and the record (a
+    :class:`~isocull.haptics.trace.Trace`)."""
 
     label: str
     gains: tuple[float, ...]
     figures: dict[str, Any]
     stable: bool
-    record: dict[str, NDArray[np.float64]]
+    record: Mapping[str, NDArray[np.float64]]
     lo: NDArray[np.float64]
 
     def to_dict(self) -> dict[str, Any]:
@@ -145,9 +142,9 @@ class CornerRun:
 def run_corner(gains: tuple[float, ...] = THESIS_BOX_GAINS, label: str = "thesis", design: PenDesign = PenDesign(),
                **sim_options: Any) -> CornerRun:
     """Run the scripted corner test with one gain set; returns its :class:`CornerRun`."""
-    from isocull.haptics.session import Simulation
+    from isocull.haptics.loop import Simulation
 
-    box = _box()(gains=gains)
+    box = StiffBox(gains=gains)
     script, c0, a0 = corner_script(box.lo, design.l8)
     sim = Simulation(box, design, record=True, **sim_options)
     sim.reset(c0, a0)
@@ -164,7 +161,7 @@ def _highpass(x: NDArray[np.float64], fs: float, fc: float = 15.0) -> NDArray[np
     return sosfiltfilt(sos, x, axis=0)
 
 
-def stability(rec: dict[str, NDArray[np.float64]], lo: NDArray[np.float64]) -> dict[str, Any]:
+def stability(rec: Mapping[str, NDArray[np.float64]], lo: NDArray[np.float64]) -> dict[str, Any]:
     """The stability figures of a corner run (see the module docstring) from its record."""
     t = rec["t"]
     dt = float(np.median(np.diff(t)))
@@ -217,43 +214,3 @@ def stability(rec: dict[str, NDArray[np.float64]], lo: NDArray[np.float64]) -> d
             "peak_torque_Ncm": float(np.abs(rec["tau"][:, :3]).max()),
             "faults": int(np.count_nonzero(rec["fault"])), "phases": per_phase,
             "stable": bool(ok_decay and ok_chatter and ok_energy)}
-
-
-def main_corner(args) -> int:
-    """``isocull haptics corner [--plots DIR] [--json] [--gains thesis|too-stiff|both]``.
-
-    Exit code 0 when the thesis's gains pass and the too-stiff set fails (the check
-    discriminates), 1 otherwise.
-    """
-    sets = {"thesis": THESIS_BOX_GAINS, "too-stiff": TOO_STIFF}
-    chosen = list(sets) if args.gains == "both" else [args.gains]
-    runs = [run_corner(sets[k], k) for k in chosen]
-    expected = {"thesis": True, "too-stiff": False}
-    ok = all(r.stable == expected[r.label] for r in runs)
-    plots: list[str] = []
-    if args.plots:
-        from isocull.viz.haptics import corner_figures
-
-        plots = corner_figures(runs, args.plots)
-    report = {"test": "§8.6 hard contact in the stiff box's corner", "phases": [list(p) for p in PHASES],
-              "criteria": {"decay_ratio_median_max": DECAY_MAX, "bounces_per_s_max": CHATTER_MAX, "bounce_window_s": BOUNCE_S,
-                           "energy_into_hand_max_fraction": ENERGY_TOL},
-              "runs": [r.to_dict() for r in runs], "as_expected": ok, "plots": plots}
-    if args.json:
-        print(json.dumps(report, default=float))
-    else:
-        for r in runs:
-            f = r.figures
-            print(f"{r.label} gains {r.gains}: {'STABLE' if r.stable else 'UNSTABLE'}")
-            pk = ", ".join(f"{k} {v:.3f}" for k, v in f["peak_penetration_cm"].items())
-            print(f"  peak penetration (cm): {pk}")
-            print(f"  decay after impacts: median {f['decay_ratio_median']:.3f} (≤ {DECAY_MAX}), "
-                  f"{f['impacts_measured']} of {f['impacts']} impacts measured")
-            print(f"  bounces while pressing (contact lost and regained within {BOUNCE_S * 1e3:.0f} ms): "
-                  f"{f['bounces_per_s_pressing']:.2f}/s (≤ {CHATTER_MAX})")
-            print(f"  energy into the hand: {f['energy_into_hand_Ncm']:.3f} N·cm of {f['energy_exchanged_Ncm']:.2f} "
-                  f"exchanged (≤ {f['energy_tolerance_Ncm']:.3f}): {'passive' if f['passive'] else 'ACTIVE'}")
-        for p in plots:
-            print(f"wrote {p}")
-        print("as expected (thesis stable, too-stiff unstable)" if ok else "NOT as expected", file=sys.stdout)
-    return 0 if ok else 1

@@ -10,7 +10,7 @@ value or its rounding, whichever is wider. The minimum F/T is an *input* (measur
 thesis). Every row that does not match carries a numbered explanation.
 
 Units: cm, N, N·cm, s, rad inside; rows print Table 8.1's units. Task axes: translation x, y
-(vertical), z; rotation about the pen's i and k (§7.3). ``isocull.haptics.mjmodel`` (the
+(vertical), z; rotation about the pen's i and k (§7.3). ``isocull.haptics.sim`` (the
 link-mass model, MuJoCo) is imported lazily, only for ``mass="model"`` and the unbalanced weight.
 """
 
@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
@@ -30,7 +29,7 @@ from isocull.errors import StudyError
 from isocull.haptics.pen import HOME, PenDesign, centre_wrench_to_tips, joint_torques, tip_jacobian
 
 __all__ = ["AXES", "B_RATIO", "D_82", "K_RATIO", "THESIS", "TOLERANCE", "Datasheet", "DatasheetInputs", "Row",
-           "datasheet", "main_datasheet", "pd_limits", "pd_readings", "resolution_readings", "torque_map",
+           "datasheet", "pd_limits", "pd_readings", "resolution_readings", "torque_map",
            "workspace_extents"]
 
 AXES = ("x", "y", "z", "rot x", "rot z")
@@ -52,7 +51,7 @@ THESIS: dict[str, tuple[tuple[tuple[float, float], ...], tuple[str, str]]] = {
     "maximum damping": (((.44, .01), (.5, .1), (.36, .01), (24, 1), (30, 1)), ("N·s/cm", "N·s·cm")),
 }
 TOLERANCE = 0.05  #: model rows match within ±5 % of the printed value (or its rounding, if wider)
-_NEED_DEVICE = "not computed (needs isocull.haptics.device)"
+_NEED_DEVICE = "not computed (needs isocull.haptics.sim, the MuJoCo pen)"
 
 
 @dataclass(frozen=True)
@@ -381,11 +380,11 @@ def _model(design: PenDesign, what: str) -> Any:
     """The link-mass model's home mass diagonal (g, g·cm²) or unbalanced weights (g); None without it."""
     try:  # optional and heavy (MuJoCo): imported only here
         import mujoco  # noqa: PLC0415
-        from isocull.haptics import device, mjmodel  # noqa: PLC0415
+        from isocull.haptics.sim import mjmodel, weight  # noqa: PLC0415
     except ImportError:
         return None
     if what == "weight":
-        return device.unbalanced_weight(design)
+        return weight.unbalanced_weight(design)
     model = mjmodel.build_model(design)
     data = mujoco.MjData(model)
     mjmodel.set_pose(model, data, design, HOME)
@@ -408,7 +407,7 @@ def datasheet(design: PenDesign | None = None, *, inputs: DatasheetInputs = Data
         design: the pen (default Table 7.6's optimum); home must be reachable and non-singular.
         inputs: the documented inputs (:class:`DatasheetInputs`).
         mass: "8.2" (the thesis's Pro/MECHANICA matrix) or "model" (the link-mass model of
-            ``isocull.haptics.mjmodel``) for the effective mass and the rows built on it.
+            ``isocull.haptics.sim.mjmodel``) for the effective mass and the rows built on it.
 
     Returns:
         The :class:`Datasheet`.
@@ -532,28 +531,3 @@ def datasheet(design: PenDesign | None = None, *, inputs: DatasheetInputs = Data
                        "not computed" if w is None else "explained", n,
                        "" if w is None else f"{w.min():.0f}–{w.max():.0f} g"))
     return ds
-
-
-def main_datasheet(args: Any) -> int:
-    """CLI entry: ``args.design`` or ``args.study_result`` (a path or None), ``args.json`` (bool).
-
-    Prints the table (or the JSON) and returns 0; a bad input prints ``error: field = value: reason``
-    on stderr and returns 2.
-    """
-    try:
-        given = [(k, p) for k in ("design", "study_result") if (p := getattr(args, k, None)) is not None]
-        if len(given) > 1:
-            raise StudyError("study_result", given[1][1], "give either design or study_result, not both")
-        design = PenDesign()
-        if given:
-            try:
-                design = PenDesign.from_file(given[0][1])
-            except StudyError as e:
-                raise StudyError(given[0][0] if e.field == "design" else e.field, e.value, e.reason) from None
-        ds = datasheet(design)
-    except StudyError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    print(json.dumps(ds.to_dict(), indent=2, ensure_ascii=False) if getattr(args, "json", False) else ds.table(),
-          end="\n" if getattr(args, "json", False) else "")
-    return 0

@@ -1,23 +1,20 @@
 """Scripted runs of §8.5's virtual environments through the simulated pen (``isocull haptics demo ENV``).
 
 Each environment's demonstration path (:func:`isocull.haptics.environments.demo_script`) drives
-the hand of a :class:`~isocull.haptics.session.Simulation` — the MuJoCo pen under the 1 kHz
+the hand of a :class:`~isocull.haptics.loop.Simulation` — the MuJoCo pen under the 1 kHz
 controller — and the run is summarised by the environment's own state (marks left and erased,
 button clicks, cuts, tissue depth, soil, dumps), traced per tick for a figure, and optionally
 recorded (frames every 20 ms) for the self-contained HTML replay of ``isocull haptics view ENV
---record FILE --html OUT``.
+--record FILE --html OUT`` (the commands: :mod:`isocull.cli.haptics`).
 """
 
 from __future__ import annotations
 
-import json
-import sys
-from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["PROBES", "main_demo", "record_demo", "run_demo"]
+__all__ = ["FRAME_DT", "PROBES", "record_demo", "run_demo"]
 
 FRAME_DT = 0.02  # s between replay frames
 
@@ -62,7 +59,7 @@ def run_demo(name: str, *, frames: bool = False) -> dict[str, Any]:
     """Run ``name``'s scripted demonstration; returns the record's arrays, the probe traces, a
     summary of the environment's state and (``frames``) the replay frames."""
     from isocull.haptics.environments import demo_script
-    from isocull.haptics.session import Simulation
+    from isocull.haptics.loop import Simulation
 
     script = demo_script(name)
     # a firmer grip on the pen's tilt than the default, so the scripted bucket really tips past
@@ -74,17 +71,16 @@ def run_demo(name: str, *, frames: bool = False) -> dict[str, Any]:
     traces: dict[str, list[float]] = {k: [] for k in probes}
     out_frames: list[dict[str, Any]] = []
     every = int(round(FRAME_DT / sim.device.period))
-    n = int(round(script.duration / sim.device.period))
-    sim.script, sim.keep = script, True
-    try:
-        for k in range(n):
-            sim.tick()
-            for label, fn in probes.items():
-                traces[label].append(float(fn(sim.env)))
-            if frames and k % every == 0:
-                out_frames.append(sim.snapshot())
-    finally:
-        sim.script = None
+    ticks = [0]
+
+    def after() -> None:
+        for label, fn in probes.items():
+            traces[label].append(float(fn(sim.env)))
+        if frames and ticks[0] % every == 0:
+            out_frames.append(sim.snapshot())
+        ticks[0] += 1
+
+    sim.run_script(script, script.duration, after)
     rec = sim.record.arrays()
     tr = {k: np.array(v) for k, v in traces.items()}
     result = {"env": name, "duration_s": float(script.duration), "record": rec, "traces": tr,
@@ -100,36 +96,3 @@ def record_demo(name: str) -> dict[str, Any]:
     """The replay record of ``name``'s demonstration: ``{"env", "period", "frame_dt", "frames"}``."""
     r = run_demo(name, frames=True)
     return {"env": name, "period": 1e-3, "frame_dt": FRAME_DT, "frames": r["frames"]}
-
-
-def main_demo(args) -> int:
-    """``isocull haptics demo ENV [--plots DIR] [--json] [--record FILE]``."""
-    r = run_demo(args.env, frames=bool(args.record))
-    report = {"env": r["env"], "duration_s": r["duration_s"], "summary": r["summary"], "faults": r["faults"],
-              "peak_force_N": r["peak_force_N"]}
-    if args.plots:
-        from isocull.viz.haptics import environment_figure
-
-        t = r["record"]["t"]
-        extra = {k: (t, v) for k, v in r["traces"].items()}
-        report["plot"] = environment_figure(args.env, r["record"], extra, Path(args.plots) / f"haptics-{args.env}.png")
-    if args.record:
-        rec = {"env": args.env, "period": 1e-3, "frame_dt": FRAME_DT, "frames": r["frames"]}
-        try:
-            Path(args.record).write_text(json.dumps(rec))
-        except OSError as e:
-            print(f"error: --record = {args.record!r}: {e}", file=sys.stderr)
-            return 2
-        report["record"] = args.record
-    if args.json:
-        print(json.dumps(report, default=float))
-    else:
-        print(f"{args.env}: {r['duration_s']:.1f} s scripted run through the simulated pen")
-        for k, v in r["summary"].items():
-            print(f"  {k}: {v}")
-        print(f"  peak reaction force: bottom {r['peak_force_N']['bottom']:.2f} N, top {r['peak_force_N']['top']:.2f} N; "
-              f"controller faults: {r['faults']}")
-        for k in ("plot", "record"):
-            if k in report:
-                print(f"wrote {report[k]}")
-    return 0 if r["faults"] == 0 else 1

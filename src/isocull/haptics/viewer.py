@@ -21,15 +21,14 @@ file, which keeps the inlined replay simple.
 
 :class:`KinematicSimulation` is a stand-in with the :class:`Simulation` interface (the pen follows
 the hand target; a floor at y = −9 cm pushes back at 3 N/cm), used by the tests and as a fallback
-while :mod:`isocull.haptics.session` is not importable.
+while :mod:`isocull.haptics.loop` is not importable. The command line (``isocull haptics view``)
+is :mod:`isocull.cli.haptics`.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import sys
 import threading
 import time
 import webbrowser
@@ -40,10 +39,9 @@ from typing import Any, Protocol, Sequence
 
 import numpy as np
 
-from isocull.errors import StudyError
 
-__all__ = ["THREE_VERSION", "KinematicSimulation", "Simulation", "ViewerServer", "main_view", "make_server",
-           "replay_html", "serve"]
+__all__ = ["THREE_VERSION", "KinematicSimulation", "Simulation", "ViewerServer", "check_record", "make_server",
+           "parse_hand", "replay_html", "serve"]
 
 THREE_VERSION = "0.170.0"  #: the vendored three.js (npm ``three@0.170.0``, r170)
 STATIC_DIR = Path(__file__).with_name("static")
@@ -366,7 +364,8 @@ def serve(sim: Simulation, port: int = 8765, open_browser: bool = True) -> None:
 # ---------------------------------------------------------------------------------------------
 
 
-def _check_record(record: Any) -> None:
+def check_record(record: Any) -> None:
+    """Check a recorded run's shape ``{env, period, frame_dt, frames: [{t1, t2, …}, …]}``; raises ValueError."""
     if not isinstance(record, dict):
         raise ValueError("a record is a JSON object {env, period, frame_dt, frames}")
     frames = record.get("frames")
@@ -396,7 +395,7 @@ def replay_html(record: dict) -> str:
     ``record`` is ``{"env", "period", "frame_dt", "frames": [snapshot, ...]}`` as written by
     ``isocull haptics demo ENV --record FILE``. The page needs neither a server nor the network.
     """
-    _check_record(record)
+    check_record(record)
     page = (STATIC_DIR / "index.html").read_text(encoding="utf-8")
     three = _inline_safe((STATIC_DIR / "three.module.min.js").read_text(encoding="utf-8"), "three.js")
     viewer = _inline_safe((STATIC_DIR / "viewer.js").read_text(encoding="utf-8"), "viewer.js")
@@ -422,90 +421,3 @@ def replay_html(record: dict) -> str:
 
 def _html_escape(s: str) -> str:
     return s.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
-
-
-# ---------------------------------------------------------------------------------------------
-# the command line: isocull haptics view
-# ---------------------------------------------------------------------------------------------
-
-
-def load_record(path: str) -> dict:
-    """Read and check a recorded run; raises StudyError naming ``--record`` and the path."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise StudyError("--record", path, "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise StudyError("--record", path, f"cannot read it ({exc})") from None
-    try:
-        record = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise StudyError("--record", path, f"not valid JSON ({exc})") from None
-    try:
-        _check_record(record)
-    except ValueError as exc:
-        raise StudyError("--record", path, f"not a recorded run: {exc}") from None
-    return record
-
-
-def _error(msg: str) -> int:
-    print(f"error: {msg}", file=sys.stderr)
-    return 2
-
-
-def main_view(args: argparse.Namespace) -> int:
-    """``isocull haptics view ENV [--port N] [--no-browser] [--record FILE] [--html OUT]``."""
-    env = args.env
-    record_path = getattr(args, "record", None)
-    html_out = getattr(args, "html", None)
-    if html_out:
-        if record_path:
-            try:
-                record = load_record(record_path)
-            except StudyError as exc:
-                return _error(str(exc))
-            if record.get("env") not in (None, env):
-                print(f"note: {record_path} records {record.get('env')!r}, not {env!r}; replaying it as is",
-                      file=sys.stderr)
-        else:
-            try:
-                from isocull.haptics.demo import record_demo
-            except ImportError as exc:
-                return _error(f"--html {html_out}: no --record FILE given and the scripted demo is not "
-                              f"available (isocull.haptics.demo.record_demo: {exc}); record a run with "
-                              f"`isocull haptics demo {env} --record FILE` and pass --record FILE")
-            record = record_demo(env)
-        try:
-            page = replay_html(record)
-        except ValueError as exc:
-            return _error(f"--record {record_path or '(demo)'}: not a recorded run: {exc}")
-        try:
-            Path(html_out).write_text(page, encoding="utf-8")
-        except OSError as exc:
-            return _error(f"--html = {html_out!r}: cannot write it ({exc})")
-        frames = record["frames"]
-        print(f"wrote {html_out}: {len(frames)} frames of {record.get('env', env)!r}, "
-              f"{float(frames[-1].get('t', 0.0)):.2f} s; open it in a browser")
-        return 0
-    if record_path:
-        return _error(f"--record = {record_path!r}: only used with --html OUT (the live viewer has no replay)")
-    port = args.port
-    if not isinstance(port, int) or not 0 <= port <= 65535:
-        return _error(f"--port = {port!r}: must be 0..65535")
-    try:
-        from isocull.haptics.session import Simulation as SessionSimulation
-    except ImportError as exc:
-        print(f"warning: the simulated device is not available (isocull.haptics.session: {exc}); "
-              "using the kinematic stand-in: the pen follows the hand, a floor at y = -9 cm pushes back "
-              "at 3 N/cm", file=sys.stderr)
-        sim: Simulation = KinematicSimulation(env)
-    else:
-        try:
-            sim = SessionSimulation(env)
-        except StudyError as exc:
-            return _error(str(exc))
-    try:
-        serve(sim, port=port, open_browser=not getattr(args, "no_browser", False))
-    except OSError as exc:
-        return _error(f"--port = {port}: cannot listen on 127.0.0.1:{port} ({exc})")
-    return 0

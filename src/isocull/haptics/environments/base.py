@@ -1,14 +1,14 @@
-"""What every virtual environment of §8.5 shares: the sensed state, the command layout, a rigid
-bounding box, the reset button, point trails (pencil marks, cuts, trenches) and a dry run.
+"""What every virtual environment of §8.5 shares: a rigid bounding box, the reset button, point
+trails (pencil marks, cuts, trenches), scripted hand paths and a kinematic dry run.
 
 The environments sit in the equivalent-impedance block Z_e of Fig 8.8: each 1 kHz cycle of the
-fast loop (§8.4) they receive the two tip positions and filtered velocities (:class:`Sense`)
-and return, per tip, a desired position error x_e = x_d − x on the axes in contact with a stiff
-surface, the PD+B gains to render it with, and an extra force f_ext (friction, damping, springs,
-digging) added as is. The controller (:mod:`isocull.haptics.control`, written separately) turns
-this into f = Kp·x_e − Kd·v on the contact axes, plus a braking pulse −Kb·v on the single cycle a
-contact starts [64], plus f_ext. :func:`pd_force` is a small reference of that law so the traces
-of :func:`dry_run` are meaningful without the controller.
+fast loop (§8.4) they receive the two tip positions and filtered velocities
+(:class:`~isocull.haptics.protocol.Sense`) and return, per tip, a desired position error
+x_e = x_d − x on the axes in contact with a stiff surface, the PD+B gains to render it with, and
+an extra force f_ext (friction, damping, springs, digging) added as is — the command layout of
+:mod:`isocull.haptics.protocol`. The controller turns it into f = Kp·x_e − Kd·v on the contact
+axes, plus a braking pulse −Kb·v on the cycle a contact starts [64], plus f_ext
+(:func:`~isocull.haptics.control.pd_b_force`, the one PD+B law; :func:`dry_run` calls it too).
 
 Frame and units (those of :mod:`isocull.haptics.pen`): cm, N, s; the base frame's j (index 1) is
 vertical, x (0) and z (2) horizontal; z grows away from the device base toward the user, so the
@@ -20,74 +20,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Any, NamedTuple, Protocol, runtime_checkable
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = [
-    "BOTTOM", "BoundingBox", "COL_BRAKE", "COL_FEXT", "COL_KB_H", "COL_KB_V", "COL_KD_H", "COL_KD_V",
-    "COL_KP_H", "COL_KP_V", "COL_MASK", "COL_XE", "Environment", "FEXT", "Gains", "MASK", "N_COLS",
-    "PointTrail", "ResetButton", "STIFF_BOX", "Script", "Sense", "TOP", "Trace", "XE", "as_xyz", "dry_run",
-    "empty_command", "merge_contact", "pd_force",
-]
+from isocull.haptics.control import ControllerParams, pd_force
+from isocull.haptics.protocol import CMD_FEXT, CMD_MASK, CMD_WIDTH, CMD_XE, MASK, Environment, Sense
+from isocull.haptics.trace import Trace
 
-# -- command layout (shared with isocull.haptics.control; same values there) -------------------
-#: rows: the bottom tip t1 and the top tip t2
-BOTTOM, TOP = 0, 1
-#: first column of x_e (3), of the contact mask (3) and of f_ext (3)
-COL_XE, COL_MASK, COL_FEXT = 0, 3, 12
-#: gain columns: Kp, Kd, Kb, horizontal (axes 0, 2) and vertical (axis 1)
-COL_KP_H, COL_KP_V, COL_KD_H, COL_KD_V, COL_KB_H, COL_KB_V = 6, 7, 8, 9, 10, 11
-#: braking enabled (1.0) or not (0.0)
-COL_BRAKE = 15
-#: columns per row
-N_COLS = 16
-#: the same blocks as slices
-XE, MASK, FEXT = slice(0, 3), slice(3, 6), slice(12, 15)
-
-_KP_COLS = [COL_KP_H, COL_KP_V, COL_KP_H]
-_KD_COLS = [COL_KD_H, COL_KD_V, COL_KD_H]
-_KB_COLS = [COL_KB_H, COL_KB_V, COL_KB_H]
-
-
-class Sense(NamedTuple):
-    """What the fast loop knows each cycle (§8.4): time (s), the tips t1 (bottom), t2 (top) in
-    cm and their low-pass filtered finite-difference velocities v1, v2 in cm/s (all shape (3,))."""
-
-    t: float
-    t1: NDArray[np.float64]
-    t2: NDArray[np.float64]
-    v1: NDArray[np.float64]
-    v2: NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class Gains:
-    """PD+B gains of one tip (Fig 8.8): Kp N/cm, Kd and Kb N·s/cm, horizontal / vertical."""
-
-    kp_h: float
-    kp_v: float
-    kd_h: float
-    kd_v: float
-    kb_h: float = 0.0
-    kb_v: float = 0.0
-    brake: bool = True
-
-    def scaled(self, f: float, brake: bool | None = None) -> "Gains":
-        """All gains times ``f`` (``brake`` kept unless given)."""
-        return Gains(self.kp_h * f, self.kp_v * f, self.kd_h * f, self.kd_v * f, self.kb_h * f, self.kb_v * f,
-                     self.brake if brake is None else brake)
-
-    def write(self, cmd: NDArray[np.float64], row: int) -> None:
-        """Put these gains and the braking flag in row ``row`` of a command."""
-        cmd[row, COL_KP_H:COL_KB_V + 1] = (self.kp_h, self.kp_v, self.kd_h, self.kd_v, self.kb_h, self.kb_v)
-        cmd[row, COL_BRAKE] = 1.0 if self.brake else 0.0
-
-
-#: §8.6: the stiff box, Kp 3 / 2.1 N/cm, Kd 0.05 / 0.02 N·s/cm, Kb 6 / 3 N·s/cm, braking on
-STIFF_BOX = Gains(3.0, 2.1, 0.05, 0.02, 6.0, 3.0, True)
+__all__ = ["BoundingBox", "PointTrail", "ResetButton", "Script", "as_xyz", "dry_run", "merge_contact"]
 
 
 def as_xyz(a: Any) -> list[float]:
@@ -97,70 +39,12 @@ def as_xyz(a: Any) -> list[float]:
     return [float(a[0]), float(a[1]), float(a[2])]
 
 
-def empty_command() -> NDArray[np.float64]:
-    """A command with nothing in contact, no gains and no force: zeros, shape (2, 16)."""
-    return np.zeros((2, N_COLS))
-
-
 def merge_contact(cmd: NDArray[np.float64], row: int, axis: int, xe: float) -> None:
     """Mark ``axis`` of ``row`` in contact with error ``xe``; of two contacts on one axis the
     deeper (larger |x_e|) wins."""
-    if cmd[row, COL_MASK + axis] == 0.0 or abs(xe) > abs(cmd[row, COL_XE + axis]):
-        cmd[row, COL_XE + axis] = xe
-    cmd[row, COL_MASK + axis] = 1.0
-
-
-def pd_force(cmd: NDArray[np.float64], v: NDArray[np.float64], prev_mask: NDArray[np.bool_]) -> NDArray[np.float64]:
-    """The tip forces a command asks for (a reference of Fig 8.8's PD+B law, §8.4).
-
-    On each axis in contact: Kp·x_e − Kd·v; on an axis whose contact starts this cycle (mask set
-    now, not in ``prev_mask``) and where braking is enabled, also the braking pulse −Kb·v [64];
-    everywhere f_ext.
-
-    Args:
-        cmd: the (2, 16) command.
-        v: the tip velocities, shape (2, 3), cm/s.
-        prev_mask: last cycle's contact mask, shape (2, 3), bool.
-
-    Returns:
-        The forces at t1 and t2, shape (2, 3), N.
-    """
-    c = cmd.tolist()
-    vv = np.asarray(v, dtype=float).tolist()
-    pm = np.asarray(prev_mask, dtype=bool).tolist()
-    f = np.empty((2, 3))
-    for r in range(2):
-        cr, vr = c[r], vv[r]
-        brake = cr[COL_BRAKE] > 0.5
-        for i in range(3):
-            fi = cr[COL_FEXT + i]
-            if cr[COL_MASK + i] > 0.5:
-                fi += cr[_KP_COLS[i]] * cr[COL_XE + i] - cr[_KD_COLS[i]] * vr[i]
-                if brake and not pm[r][i]:
-                    fi -= cr[_KB_COLS[i]] * vr[i]
-            f[r, i] = fi
-    return f
-
-
-@runtime_checkable
-class Environment(Protocol):
-    """A §8.5 virtual environment as the fast loop sees it.
-
-    ``command`` is called once per 1 kHz cycle and returns a fresh (2, 16) command; ``state`` is
-    readable at any time for display (marks, cuts, soil, button, …); ``scene`` is a JSON-able dict
-    of the geometry and that state for a viewer; ``reset`` returns everything to the start.
-    """
-
-    name: str
-
-    @property
-    def state(self) -> Any: ...
-
-    def reset(self) -> None: ...
-
-    def command(self, sense: Sense) -> NDArray[np.float64]: ...
-
-    def scene(self) -> dict[str, Any]: ...
+    if cmd[row, CMD_MASK + axis] == 0.0 or abs(xe) > abs(cmd[row, CMD_XE + axis]):
+        cmd[row, CMD_XE + axis] = xe
+    cmd[row, CMD_MASK + axis] = 1.0
 
 
 class BoundingBox:
@@ -288,7 +172,7 @@ class ResetButton:
             if self.latched and self.depth < self.release:
                 self.latched = False
             return False
-        cmd[row, COL_FEXT + 1] += self.spring_force(d)
+        cmd[row, CMD_FEXT + 1] += self.spring_force(d)
         if d > self.bottom:
             merge_contact(cmd, row, 1, self.top - self.bottom - y)
         clicked = False
@@ -426,35 +310,18 @@ class Script:
         return c, a / np.linalg.norm(a)
 
 
-@dataclass(frozen=True)
-class Trace:
-    """What :func:`dry_run` recorded, one row per cycle: time (n,), tips and finite-difference
-    velocities (n, 3), the commands (n, 2, 16), the :func:`pd_force` tip forces (n, 2, 3) and the
-    probe's values (n,) (zeros without a probe)."""
-
-    t: NDArray[np.float64]
-    t1: NDArray[np.float64]
-    t2: NDArray[np.float64]
-    v1: NDArray[np.float64]
-    v2: NDArray[np.float64]
-    cmd: NDArray[np.float64]
-    force: NDArray[np.float64]
-    probe: NDArray[np.float64]
-
-    @property
-    def mask(self) -> NDArray[np.bool_]:
-        """The contact masks, (n, 2, 3)."""
-        return self.cmd[:, :, MASK] > 0.5
-
-
 def dry_run(env: Environment, script: Callable[[float], tuple[ArrayLike, ArrayLike]], duration: float | None = None,
             dt: float = 1e-3, *, l8: float = 7.0, reset: bool = True,
-            probe: Callable[[Environment], float] | None = None) -> Trace:
-    """Move the tips along ``script`` directly (no device, no dynamics) and record what ``env`` says.
+            probe: Callable[[Environment], float] | None = None,
+            rearm: float = ControllerParams().brake_rearm) -> Trace:
+    """Move the tips along ``script`` directly (no device, no dynamics: an open-loop playback) and
+    record what ``env`` says.
 
     Each cycle k (t = k·dt) the tips are t1 = c − l8·a, t2 = c + l8·a of the script's centre c
     and unit axis a; their velocities are backward finite differences (zero at k = 0); ``env``
-    gets the :class:`Sense` and its command is turned into tip forces by :func:`pd_force`.
+    gets the :class:`Sense` and its command is turned into tip forces by the controller's PD+B
+    law (:func:`~isocull.haptics.control.pd_force`, braking re-armed after ``rearm`` s out of
+    contact, as :func:`~isocull.haptics.control.actuate` does).
 
     Args:
         env: the environment.
@@ -464,9 +331,13 @@ def dry_run(env: Environment, script: Callable[[float], tuple[ArrayLike, ArrayLi
         l8: half the pen length (cm).
         reset: reset ``env`` first.
         probe: called after each cycle, its value recorded (e.g. the number of marks).
+        rearm: the braking pulse's re-arm time (s).
 
     Returns:
-        The :class:`Trace`.
+        The :class:`~isocull.haptics.trace.Trace`, one row per cycle: ``t`` (n,), the tips ``t1``,
+        ``t2`` and velocities ``v1``, ``v2`` (n, 3), the commands ``cmd`` (n, 2, 16), their contact
+        ``mask`` (n, 2, 3) bool, the tip forces ``force`` (n, 2, 3) and ``probe`` (n,) (zeros
+        without a probe).
     """
     if duration is None:
         duration = float(getattr(script, "duration"))
@@ -475,10 +346,11 @@ def dry_run(env: Environment, script: Callable[[float], tuple[ArrayLike, ArrayLi
         env.reset()
     ts = np.arange(n) * dt
     T1, T2, V1, V2 = (np.zeros((n, 3)) for _ in range(4))
-    C = np.zeros((n, 2, N_COLS))
+    C = np.zeros((n, 2, CMD_WIDTH))
     F = np.zeros((n, 2, 3))
     P = np.zeros(n)
-    prev_mask = np.zeros((2, 3), dtype=bool)
+    prev_mask = np.zeros((2, 3))
+    released = np.full((2, 3), 1e9)
     v = np.zeros((2, 3))
     for k in range(n):
         c, a = script(float(ts[k]))
@@ -492,8 +364,10 @@ def dry_run(env: Environment, script: Callable[[float], tuple[ArrayLike, ArrayLi
         cmd = env.command(Sense(float(ts[k]), T1[k].copy(), T2[k].copy(), V1[k].copy(), V2[k].copy()))
         C[k] = cmd
         v[0], v[1] = V1[k], V2[k]
-        F[k] = pd_force(cmd, v, prev_mask)
-        prev_mask = cmd[:, MASK] > 0.5
+        F[k] = pd_force(cmd, v, prev_mask, released, rearm)
+        prev_mask = cmd[:, MASK].copy()
+        released = np.where(prev_mask > 0.5, 0.0, np.minimum(released + dt, 1e9))
         if probe is not None:
             P[k] = probe(env)
-    return Trace(ts, T1, T2, V1, V2, C, F, P)
+    return Trace({"t": ts, "t1": T1, "t2": T2, "v1": V1, "v2": V2, "cmd": C, "mask": C[:, :, MASK] > 0.5,
+                  "force": F, "probe": P})

@@ -39,9 +39,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from isocull.haptics.environments.base import (
-    BOTTOM, COL_FEXT, N_COLS, STIFF_BOX, TOP, BoundingBox, Gains, PointTrail, Script, Sense, as_xyz, merge_contact,
-)
+from isocull.haptics.environments.base import BoundingBox, PointTrail, Script, as_xyz, merge_contact
+from isocull.haptics.protocol import BOTTOM, CMD_FEXT, CMD_WIDTH, Gains, STIFF_BOX, Sense, TOP
 
 __all__ = ["Excavator", "ExcavatorEnvironment", "ExcavatorState", "WALL_GAINS", "demo"]
 
@@ -171,7 +170,7 @@ class ExcavatorEnvironment:
         self.k_soil, self.c_cut, self.v_cut, self.b_soil = k_soil, c_cut, v_cut, b_soil
         self.g_load, self.dump_angle = g_load, dump_angle
         self.k_rot, self.b_rot = k_rot, b_rot
-        self._template = np.zeros((2, N_COLS))
+        self._template = np.zeros((2, CMD_WIDTH))
         gains.write(self._template, BOTTOM)
         gains.write(self._template, TOP)
         self._state = ExcavatorState()
@@ -233,10 +232,10 @@ class ExcavatorEnvironment:
         st.bucket_angle = math.atan2(ax * erx + az * erz, ay)
         rel = 0.5 * ((u2 - u1) * nx + (q2 - q1) * nz)
         f = self.k_rot * half * delta + self.b_rot * rel
-        cmd[TOP, COL_FEXT] -= f * nx
-        cmd[TOP, COL_FEXT + 2] -= f * nz
-        cmd[BOTTOM, COL_FEXT] += f * nx
-        cmd[BOTTOM, COL_FEXT + 2] += f * nz
+        cmd[TOP, CMD_FEXT] -= f * nx
+        cmd[TOP, CMD_FEXT + 2] -= f * nz
+        cmd[BOTTOM, CMD_FEXT] += f * nx
+        cmd[BOTTOM, CMD_FEXT + 2] += f * nz
 
         # -- ground ---------------------------------------------------------------------------------
         d = m.ground_y - cy
@@ -274,12 +273,12 @@ class ExcavatorEnvironment:
                 st.trench.end_stroke()
             st.depth = 0.0
             b = self.air_damping
-            cmd[BOTTOM, COL_FEXT] -= b * u1
-            cmd[BOTTOM, COL_FEXT + 1] -= b * w1
-            cmd[BOTTOM, COL_FEXT + 2] -= b * q1
-            cmd[TOP, COL_FEXT] -= b * u2
-            cmd[TOP, COL_FEXT + 1] -= b * w2
-            cmd[TOP, COL_FEXT + 2] -= b * q2
+            cmd[BOTTOM, CMD_FEXT] -= b * u1
+            cmd[BOTTOM, CMD_FEXT + 1] -= b * w1
+            cmd[BOTTOM, CMD_FEXT + 2] -= b * q1
+            cmd[TOP, CMD_FEXT] -= b * u2
+            cmd[TOP, CMD_FEXT + 1] -= b * w2
+            cmd[TOP, CMD_FEXT + 2] -= b * q2
             if st.soil > 0.0:
                 if st.bucket_angle > self.dump_angle:
                     st.mounds.append((X, Z, st.soil))
@@ -289,9 +288,9 @@ class ExcavatorEnvironment:
                     fy -= self.g_load * st.soil
         if fx or fy or fz:
             for row in (BOTTOM, TOP):
-                cmd[row, COL_FEXT] += 0.5 * fx
-                cmd[row, COL_FEXT + 1] += 0.5 * fy
-                cmd[row, COL_FEXT + 2] += 0.5 * fz
+                cmd[row, CMD_FEXT] += 0.5 * fx
+                cmd[row, CMD_FEXT + 1] += 0.5 * fy
+                cmd[row, CMD_FEXT + 2] += 0.5 * fz
         return cmd
 
     def _wall(self, cmd: NDArray[np.float64], ex: float, ey: float, ez: float) -> None:

@@ -28,9 +28,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from isocull.haptics.environments.base import (
-    BOTTOM, COL_FEXT, N_COLS, STIFF_BOX, TOP, BoundingBox, Gains, PointTrail, ResetButton, Script, Sense, as_xyz,
-)
+from isocull.haptics.environments.base import BoundingBox, PointTrail, ResetButton, Script, as_xyz
+from isocull.haptics.protocol import BOTTOM, CMD_FEXT, CMD_WIDTH, Gains, STIFF_BOX, Sense, TOP
 
 __all__ = ["ERASER_GAINS", "LEAD_GAINS", "PencilEnvironment", "PencilState", "demo"]
 
@@ -92,7 +91,7 @@ class PencilEnvironment:
         self.lead_friction, self.eraser_friction = lead_friction, eraser_friction
         self.erase_radius = erase_radius
         self.lead_gains, self.eraser_gains = lead_gains, eraser_gains
-        self._template = np.zeros((2, N_COLS))
+        self._template = np.zeros((2, CMD_WIDTH))
         lead_gains.write(self._template, BOTTOM)
         eraser_gains.write(self._template, TOP)
         self._state = PencilState(self.button)
@@ -155,9 +154,9 @@ def _friction(cmd: NDArray[np.float64], row: int, e: tuple[float, float, float],
     total = d0 + d1 + d2
     if total == 0.0:
         return
-    cmd[row, COL_FEXT] -= c * (total - d0) * v[0]
-    cmd[row, COL_FEXT + 1] -= c * (total - d1) * v[1]
-    cmd[row, COL_FEXT + 2] -= c * (total - d2) * v[2]
+    cmd[row, CMD_FEXT] -= c * (total - d0) * v[0]
+    cmd[row, CMD_FEXT + 1] -= c * (total - d1) * v[1]
+    cmd[row, CMD_FEXT + 2] -= c * (total - d2) * v[2]
 
 
 def demo() -> Script:

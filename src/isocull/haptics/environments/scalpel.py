@@ -18,9 +18,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from isocull.haptics.environments.base import (
-    BOTTOM, COL_FEXT, N_COLS, STIFF_BOX, TOP, BoundingBox, Gains, PointTrail, ResetButton, Script, Sense, as_xyz,
-)
+from isocull.haptics.environments.base import BoundingBox, PointTrail, ResetButton, Script, as_xyz
+from isocull.haptics.protocol import BOTTOM, CMD_FEXT, CMD_WIDTH, Gains, STIFF_BOX, Sense, TOP
 from isocull.haptics.environments.pencil import BOX_HI, BOX_LO
 
 __all__ = ["Brain", "ScalpelEnvironment", "ScalpelState", "demo"]
@@ -132,7 +131,7 @@ class ScalpelEnvironment:
                                   on_click=self._clear_cuts)
         self.tissue_damping = tissue_damping
         self.gains = gains
-        self._template = np.zeros((2, N_COLS))
+        self._template = np.zeros((2, CMD_WIDTH))
         gains.write(self._template, BOTTOM)
         gains.write(self._template, TOP)
         self._state = ScalpelState(self.button)
@@ -171,12 +170,12 @@ class ScalpelEnvironment:
         if d > 0.0:
             k = self.tissue_damping * d
             v1, v2 = as_xyz(sense.v1), as_xyz(sense.v2)
-            cmd[BOTTOM, COL_FEXT] -= k * v1[0]
-            cmd[BOTTOM, COL_FEXT + 1] -= k * v1[1]
-            cmd[BOTTOM, COL_FEXT + 2] -= k * v1[2]
-            cmd[TOP, COL_FEXT] -= k * v2[0]
-            cmd[TOP, COL_FEXT + 1] -= k * v2[1]
-            cmd[TOP, COL_FEXT + 2] -= k * v2[2]
+            cmd[BOTTOM, CMD_FEXT] -= k * v1[0]
+            cmd[BOTTOM, CMD_FEXT + 1] -= k * v1[1]
+            cmd[BOTTOM, CMD_FEXT + 2] -= k * v1[2]
+            cmd[TOP, CMD_FEXT] -= k * v2[0]
+            cmd[TOP, CMD_FEXT + 1] -= k * v2[1]
+            cmd[TOP, CMD_FEXT + 2] -= k * v2[2]
             st.cuts.add(x1, y1, z1, d)
         else:
             st.cuts.end_stroke()
