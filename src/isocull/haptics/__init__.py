@@ -1,17 +1,25 @@
-"""Haptic-interface data and tools (thesis chapters 6 and 8).
+"""Haptic-interface data and tools (thesis chapters 6 and 8), in layers.
 
-* :mod:`isocull.model.hand`: the human hand's force, torque and velocity capabilities
-  (Table 6.1, Fig 6.9, Table 2.1) and the task scalings chapter 7 builds from them;
+* :mod:`isocull.haptics.protocol`: what the layers agree on — the ``Device`` and ``Environment``
+  protocols, ``Sense``, the (2, 16) command layout, ``empty_command``, the PD+B ``Gains`` and
+  §8.6's stiff-box gains (imports no MuJoCo);
 * :mod:`isocull.haptics.pen`: the 5-DOF Twin-Pantograph pen as a device: design, fast kinematics;
-* :mod:`isocull.haptics.datasheet`: Table 8.1 from a design (``isocull device datasheet``);
 * :mod:`isocull.haptics.control`: the §8.4 controller (1 kHz PD+B, 200 Hz Jacobians, gravity
-  compensation, safety rules) as pure compiled ``init``/``measure``/``actuate``/``step`` functions;
-* :mod:`isocull.haptics.mjmodel`, :mod:`isocull.haptics.device`: the MuJoCo-simulated pen behind a
-  ``Device`` protocol (read encoders, write torques) and a simulated hand;
-* :mod:`isocull.haptics.session`: the closed loop device + controller + environment + hand;
-* :mod:`isocull.haptics.corner`: §8.6's hard-contact stability test (``isocull haptics corner``);
-* :mod:`isocull.haptics.environments`: §8.5's pencil, scalpel and excavator;
-  :mod:`isocull.haptics.demo` runs them scripted, :mod:`isocull.haptics.viewer` in the browser.
+  compensation, safety rules) as pure compiled ``init``/``measure``/``actuate`` functions, the
+  PD+B law once (``pd_b_force``); :mod:`isocull.haptics.bench` times one compiled cycle;
+* :mod:`isocull.haptics.environments`: §8.5's pencil, scalpel and excavator and §8.6's stiff box,
+  each a force law ``command(sense)``;
+* :mod:`isocull.haptics.loop`: the one closed loop (device, controller, environment, hand) and
+  :mod:`isocull.haptics.trace` its one record type;
+* :mod:`isocull.haptics.sim`: the MuJoCo model and the simulated pen and hand (MuJoCo only here);
+* :mod:`isocull.haptics.corner`: §8.6's hard-contact stability test;
+  :mod:`isocull.haptics.demo` runs §8.5's environments scripted, :mod:`isocull.haptics.viewer`
+  serves them in the browser; :mod:`isocull.haptics.datasheet` rebuilds Table 8.1
+  (:mod:`isocull.haptics.pdloop`: its stiffness and damping model).
 
-MuJoCo is imported only by ``mjmodel``, ``device`` and the modules that run the simulation.
+The human hand's capabilities (Table 6.1, Fig 6.9, Table 2.1) are :mod:`isocull.model.hand`.
+This package imports only :mod:`isocull.errors`, :mod:`isocull.result`, :mod:`isocull.model`,
+:mod:`isocull.robots` and itself; its command lines and figures are :mod:`isocull.cli.haptics`
+and :mod:`isocull.viz.haptics`. ``isocull.haptics.session`` and ``isocull.haptics.device`` are
+kept only as the names :mod:`isocull.bench.suite` imports.
 """

@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import minimize_scalar
 
 from isocull.errors import StudyError
+from isocull.haptics.pdloop import B_RATIO, K_RATIO, pd_limits, pd_readings
 from isocull.haptics.pen import HOME, PenDesign, centre_wrench_to_tips, joint_torques, tip_jacobian
 
 __all__ = ["AXES", "B_RATIO", "D_82", "K_RATIO", "THESIS", "TOLERANCE", "Datasheet", "DatasheetInputs", "Row",
@@ -281,98 +281,6 @@ def workspace_extents(design: PenDesign, ujoint_max_deg: float = 90.0) -> list[t
     return out
 
 
-# -- the PD loop on a mass (stiffness and damping rows) -------------------------------------------
-
-
-def _pd_polys(period: float, order: int, cutoff_hz: float, delay: int) -> tuple[NDArray[np.float64], ...]:
-    """Closed-loop characteristic polynomial of a sampled PD loop on a unit mass (§8.3).
-
-    Plant: mass m under a zero-order-hold force, x(z) = T²(z + 1)/(2m (z − 1)²) u(z). Velocity:
-    the finite difference (1 − z⁻¹)/T through ``order`` stages α z/(z − 1 + α),
-    α = 1 − exp(−2π f_c T). Force u = −z⁻ᵈ (K x + B v̂). With κ = K T²/m and b = B T/m the loop
-    is A + κ Kp + b Bp = 0. For K = 0 a free mass keeps a marginal pole at z = 1 (its position);
-    the velocity loop without it is A1 + b B1 = 0. Returns (A, Kp, Bp, A1, B1), padded to A's length.
-    """
-    a = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * period)
-    num, den = np.array([1.0]), np.array([1.0])
-    for _ in range(order):
-        num, den = np.polymul(num, [a, 0.0]), np.polymul(den, [1.0, a - 1.0])
-    A1 = 2.0 * np.polymul(np.polymul([1.0, -1.0], den), np.r_[1.0, np.zeros(delay + 1)])
-    ps = (np.polymul(A1, [1.0, -1.0]), np.polymul(np.polymul([1.0, 1.0], den), [1.0, 0.0]),
-          np.polymul(np.polymul([1.0, 1.0], num), [1.0, -1.0]))
-    pad = lambda p, n: np.r_[np.zeros(n - len(p)), p]  # noqa: E731
-    return (*(pad(p, len(ps[0])) for p in ps), A1, pad(np.polymul([1.0, 1.0], num), len(A1)))
-
-
-def _radius(P: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Spectral radius of each row polynomial of P (n, d + 1) (companion-matrix eigenvalues)."""
-    n, d = P.shape[0], P.shape[1] - 1
-    C = np.zeros((n, d, d))
-    C[:, 0, :] = -P[:, 1:] / P[:, :1]
-    C[:, np.arange(1, d), np.arange(d - 1)] = 1.0
-    return np.abs(np.linalg.eigvals(C)).max(axis=1)
-
-
-def _edges(base: NDArray[np.float64], step: NDArray[np.float64], n: int = 44) -> NDArray[np.float64]:
-    """Per row, the largest s with base[i] + s step stable (stable set [0, s)), by doubling and bisection."""
-    lo, hi = np.zeros(base.shape[0]), np.full(base.shape[0], 1e-3)
-    for _ in range(60):  # doubling until every row is unstable
-        ok = _radius(base + hi[:, None] * step) < 1.0
-        if not ok.any():
-            break
-        lo, hi = np.where(ok, hi, lo), np.where(ok, 2.0 * hi, hi)
-    for _ in range(n):
-        m = 0.5 * (lo + hi)
-        ok = _radius(base + m[:, None] * step) < 1.0
-        lo, hi = np.where(ok, m, lo), np.where(ok, hi, m)
-    return lo
-
-
-def pd_limits(period: float = 1e-3, order: int = 2, cutoff_hz: float = 19.4, delay: int = 0) -> tuple[float, float]:
-    """(K_max/m in s⁻², B_max/m in s⁻¹) of the sampled PD loop of :func:`_pd_polys` (§8.3).
-
-    B_max: the damping's stability limit on the velocity loop (K = 0). K_max: the tuned PD, the
-    largest stable K over the dampings 0 < B < B_max (two 64-point grids). Both scale with the
-    mass, so Table 8.1's rows are these ratios times the effective mass.
-    """
-    A, Kp, Bp, A1, B1 = _pd_polys(period, order, cutoff_hz, delay)
-    b_max = float(_edges(A1[None], B1[None])[0])
-    lo, hi = 0.0, b_max
-    for _ in range(2):
-        bs = np.linspace(lo, hi, 66)[1:-1]
-        ks = _edges(A[None] + bs[:, None] * Bp, np.broadcast_to(Kp, (bs.size, Kp.size)))
-        i, w = int(np.argmax(ks)), bs[1] - bs[0]
-        lo, hi = max(bs[i] - w, 1e-12), min(bs[i] + w, b_max)
-    return float(ks[i]) / period ** 2, b_max / period
-
-
-#: Table 8.1's maximum stiffness and damping over the effective mass (x, z, rot x, rot z; all five)
-K_RATIO, B_RATIO = 8450.0, 232.0
-
-
-def pd_readings(period: float = 1e-3) -> list[dict[str, Any]]:
-    """The readings of the stiffness/damping model tried against Table 8.1 (K ≈ 8450·m, B ≈ 232·m).
-
-    For 1 or 2 first-order filter stages and 0 or 1 sample of delay the cutoff is fitted
-    (bounded Brent search on log f_c over 1–400 Hz) to the rms log error of both ratios. The last
-    entry is Colgate & Schenkel's passivity bound b > KT/2 + |B|, which needs a physical damping
-    b: the b/m it would take to give K = 8450·m with B = 0.
-    """
-    out: list[dict[str, Any]] = []
-    for order, delay in ((1, 0), (1, 1), (2, 0), (2, 1)):
-        def err(lf: float) -> float:
-            k, b = pd_limits(period, order, math.exp(lf), delay)
-            return math.log(k / K_RATIO) ** 2 + math.log(b / B_RATIO) ** 2
-        fit = minimize_scalar(err, bounds=(0.0, math.log(min(400.0, 0.45 / period))), method="bounded",
-                              options={"xatol": 2e-4})
-        fc = math.exp(fit.x)
-        k, b = pd_limits(period, order, fc, delay)
-        out.append({"filter_order": order, "delay": delay, "cutoff_hz": fc, "K/m": k, "B/m": b,
-                    "rms_log_error": math.sqrt(err(math.log(fc)) / 2)})
-    out.append({"bound": "passivity b > KT/2 + |B|, B = 0", "b/m": K_RATIO * period / 2})
-    return out
-
-
 # -- the datasheet ---------------------------------------------------------------------------------
 
 
@@ -399,6 +307,19 @@ def _matches(name: str, i: int, ours: float, interval: tuple[float, float] | Non
     return abs(ours - v) <= max(TOLERANCE * abs(v), u / 2)
 
 
+def _group(ds: Datasheet, name: str, ours: Any, expl: str, *, label: str = "", status: str = "",
+           intervals: Any = None, notes: Any = None) -> None:
+    """Append Table 8.1 row ``name``'s five axes to ``ds``: ours, its status (match by :func:`_matches`
+    unless ``status`` is given) and, where it does not match, the explanation ``expl``'s number."""
+    for i in range(5):
+        v = None if ours is None else float(ours[i])
+        iv = None if intervals is None else intervals[i]
+        st = status or ("not computed" if v is None else "match" if _matches(name, i, v, iv) else "explained")
+        n = None if st == "match" else ds.explain(_NEED_DEVICE if v is None else expl)
+        note = f"{iv[0]:.4g}–{iv[1]:.4g}" if iv is not None else (notes[i] if notes else "")
+        ds.rows.append(Row(label or name, AXES[i], _printed(name, i), v, THESIS[name][1][i >= 3], st, n, note))
+
+
 def datasheet(design: PenDesign | None = None, *, inputs: DatasheetInputs = DatasheetInputs(),
               mass: str = "8.2") -> Datasheet:
     """Table 8.1 for ``design`` at home (§8.3).
@@ -421,21 +342,20 @@ def datasheet(design: PenDesign | None = None, *, inputs: DatasheetInputs = Data
         raise StudyError("mass", mass, "must be '8.2' or 'model'")
     ds = Datasheet(design.to_dict(), asdict(inputs), mass)
     T, J = torque_map(design), _tip_jacobians(design)
+    _geometry_rows(ds, design, inputs, J)
+    fmin, caps, e_ft = _force_rows(ds, design, inputs, T)
+    m, dev = _mass_rows(ds, design, inputs, mass, fmin, caps, e_ft)
+    _pd_rows(ds, inputs, mass, m, dev)
+    _weight_row(ds, design)
+    return ds
 
-    def group(name: str, ours: Any, expl: str, *, label: str = "", status: str = "", intervals: Any = None,
-              notes: Any = None) -> None:
-        for i in range(5):
-            v = None if ours is None else float(ours[i])
-            iv = None if intervals is None else intervals[i]
-            st = status or ("not computed" if v is None else "match" if _matches(name, i, v, iv) else "explained")
-            n = None if st == "match" else ds.explain(_NEED_DEVICE if v is None else expl)
-            note = f"{iv[0]:.4g}–{iv[1]:.4g}" if iv is not None else (notes[i] if notes else "")
-            ds.rows.append(Row(label or name, AXES[i], _printed(name, i), v, THESIS[name][1][i >= 3], st, n, note))
 
+def _geometry_rows(ds: Datasheet, design: PenDesign, inputs: DatasheetInputs, J: NDArray[np.float64]) -> None:
+    """Workspace and spatial resolution (Table 8.1's first two rows)."""
     # workspace: reach along each axis from home
     ext = workspace_extents(design, inputs.ujoint_max_deg)
     ds.readings["workspace"] = ext
-    group("workspace", [min(e) for e in ext], "Workspace: Table 8.1's ±6, ±3.75, ±3.75 cm are ¾ of Table 7.5's "
+    _group(ds, "workspace", [min(e) for e in ext], "Workspace: Table 8.1's ±6, ±3.75, ±3.75 cm are ¾ of Table 7.5's "
           "design box (±8, ±5, ±5 cm) and its ±45° the box's rotations: the thesis prints the hand's design "
           "workspace. Ours is the kinematic reach along one axis from home (arms inside their annuli, U-joints "
           f"< {inputs.ujoint_max_deg:g}°, §8.2, finite Jacobian), shown as the smaller of +/−; it contains the "
@@ -447,7 +367,7 @@ def datasheet(design: PenDesign | None = None, *, inputs: DatasheetInputs = Data
     rot = [math.degrees(max(abs(np.cross(j6, J[p][:, j]) @ e) for p in range(2) for j in range(3)) * dq
                         / (2.0 * design.l8)) for e in np.eye(3)[[0, 2]]]
     z = res["tip max"][2]
-    group("spatial resolution", [*res["tip max"], *rot],
+    _group(ds, "spatial resolution", [*res["tip max"], *rot],
           "Spatial resolution: translation = one count of the worst joint at a tip, max_j |∂t/∂q_j| Δq (thesis "
           f"142, 314, 175 µm); z is {z:.1f} µm ({z / 175 - 1:+.1%}); the other readings (sum or RSS over joints, at "
           "the centre, home at z = 25 cm) are further off (docs/reproduction-notes.md, table-8.1). Rotation = "
@@ -456,6 +376,11 @@ def datasheet(design: PenDesign | None = None, *, inputs: DatasheetInputs = Data
           "0.122° and 0.099° are its own 175 and 142 µm over one lever of "
           f"{175e-4 / math.radians(.122):.2f} cm, a length that is not in the design; δ/l8 gives "
           f"{2 * rot[0]:.3f}° / {2 * rot[1]:.3f}°.")
+
+
+def _force_rows(ds: Datasheet, design: PenDesign, inputs: DatasheetInputs,
+                T: NDArray[np.float64]) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]], str]:
+    """Minimum, continuous and peak F/T; returns (minimum F/T, capabilities by kind, their explanation)."""
     # minimum, continuous and peak F/T
     if inputs.static_friction is None:
         fmin, e_min = np.array(inputs.minimum_ft), "Minimum F/T: input, measured in the thesis (Table 8.1)."
@@ -464,7 +389,7 @@ def datasheet(design: PenDesign | None = None, *, inputs: DatasheetInputs = Data
         fmin = np.abs(G).T @ np.array(inputs.static_friction)
         e_min = ("Minimum F/T: from the input static friction torques by virtual work, Σ_j τ_s,j |q̇_j| per unit "
                  "task rate (q̇ = G ẋ, the pen Jacobian at home).")
-    group("minimum F/T", fmin, e_min, status="input")
+    _group(ds, "minimum F/T", fmin, e_min, status="input")
     caps = {k: _capability(T, inputs.limits(k)) for k in ("continuous", "peak")}
     th = {k: np.array([v for v, _ in THESIS[f"{k} F/T"][0]]) for k in caps}
     imp = {k: (np.abs(T) * th[k]).max(axis=0) for k in caps}  # the torque each printed value needs
@@ -478,28 +403,40 @@ def datasheet(design: PenDesign | None = None, *, inputs: DatasheetInputs = Data
             "torques of " + ", ".join(f"{x:.0f}" for x in imp["continuous"][[0, 2, 3, 4]]) + " N·cm continuous "
             "and " + ", ".join(f"{x:.0f}" for x in imp["peak"][[0, 2, 3, 4]]) + " N·cm peak (x, z, rot x, "
             f"rot z) and waist torques of {imp['continuous'][1]:.0f} and {imp['peak'][1]:.0f} N·cm (y).")
-    group("continuous F/T", caps["continuous"], e_ft)
-    group("peak F/T", caps["peak"], e_ft)
+    _group(ds, "continuous F/T", caps["continuous"], e_ft)
+    _group(ds, "peak F/T", caps["peak"], e_ft)
+    return fmin, caps, e_ft
+
+
+def _mass_rows(ds: Datasheet, design: PenDesign, inputs: DatasheetInputs, mass: str, fmin: NDArray[np.float64],
+               caps: dict[str, NDArray[np.float64]], e_ft: str) -> tuple[Any, str]:
+    """Dynamic range, effective mass and peak acceleration; returns (the effective masses, their
+    deviation from (8.2) as text)."""
     # derivable rows from the thesis's data (intervals from its rounding), then from our peak
     pk, mn = (np.array(THESIS[n][0]) for n in ("peak F/T", "minimum F/T"))
     e_slip = "Derivable row outside the rounding of the thesis's own data (a slip in Table 8.1)."
-    group("dynamic range", [float(f"{p / f:.2g}") for p, f in zip(pk[:, 0], mn[:, 0])], e_slip,
+    _group(ds, "dynamic range", [float(f"{p / f:.2g}") for p, f in zip(pk[:, 0], mn[:, 0])], e_slip,
           label="dynamic range (Table 8.1 data)", intervals=[((p - pu / 2) / (f + fu / 2), (p + pu / 2) / (f - fu / 2))
                                                              for (p, pu), (f, fu) in zip(pk, mn)])
-    group("dynamic range", [float(f"{r:.2g}") for r in caps["peak"] / fmin], e_ft, label="dynamic range (our peak)")
+    _group(ds, "dynamic range", [float(f"{r:.2g}") for r in caps["peak"] / fmin], e_ft, label="dynamic range (our peak)")
     m82 = np.array(THESIS["effective mass"][0])
     m = m82[:, 0] if mass == "8.2" else _model(design, "mass")
     dev = "" if m is None else ", ".join(f"{x:+.0%}" for x in np.asarray(m) / m82[:, 0] - 1)
-    group("effective mass", m, f"Effective mass: the link-mass model's home diagonal differs from (8.2)'s by {dev}.",
+    _group(ds, "effective mass", m, f"Effective mass: the link-mass model's home diagonal differs from (8.2)'s by {dev}.",
           notes=["(8.2) diagonal" if mass == "8.2" else "link-mass model"] * 5)
     g = inputs.gravity
     acc = lambda f, mi, i: f / (mi * 1e-3) / g if i < 3 else f / (mi * 1e-5)  # noqa: E731  G, s⁻²
-    group("peak acceleration", [acc(p, mi, i) for i, (p, mi) in enumerate(zip(pk[:, 0], m82[:, 0]))], e_slip,
+    _group(ds, "peak acceleration", [acc(p, mi, i) for i, (p, mi) in enumerate(zip(pk[:, 0], m82[:, 0]))], e_slip,
           label="peak acceleration (Table 8.1 data)",
           intervals=[(acc(p - pu / 2, mi + mu / 2, i), acc(p + pu / 2, mi - mu / 2, i))
                      for i, ((p, pu), (mi, mu)) in enumerate(zip(pk, m82))])
-    group("peak acceleration", None if m is None else [acc(c, mi, i) for i, (c, mi) in enumerate(zip(caps["peak"], m))],
+    _group(ds, "peak acceleration", None if m is None else [acc(c, mi, i) for i, (c, mi) in enumerate(zip(caps["peak"], m))],
           e_ft, label="peak acceleration (our peak)")
+    return m, dev
+
+
+def _pd_rows(ds: Datasheet, inputs: DatasheetInputs, mass: str, m: Any, dev: str) -> None:
+    """Maximum stiffness and damping: the sampled PD loop (:func:`pd_limits`) on the effective mass."""
     # maximum stiffness and damping: the sampled PD loop on the effective mass
     k_m, b_m = pd_limits(inputs.period, inputs.filter_order, inputs.velocity_cutoff_hz, inputs.delay)
     ds.readings["pd"] = {"K/m": k_m, "B/m": b_m}
@@ -514,7 +451,11 @@ def datasheet(design: PenDesign | None = None, *, inputs: DatasheetInputs = Data
             "vertical (waist-driven) gains separately, so one mass-only model cannot give it."
             + ("" if mass == "8.2" else f" The link-mass model's masses ({dev} from (8.2)) move rows further."))
     for name, ratio in (("maximum stiffness", k_m), ("maximum damping", b_m)):
-        group(name, None if m is None else ratio * m * 1e-5, e_pd)  # g → N/cm per s⁻², g·cm² → N·cm·s²
+        _group(ds, name, None if m is None else ratio * m * 1e-5, e_pd)  # g → N/cm per s⁻², g·cm² → N·cm·s²
+
+
+def _weight_row(ds: Datasheet, design: PenDesign) -> None:
+    """The unbalanced weight over Table 8.1's box (the link-mass model)."""
     # unbalanced weight (link-mass model)
     why = _NEED_DEVICE
     try:
@@ -530,4 +471,3 @@ def datasheet(design: PenDesign | None = None, *, inputs: DatasheetInputs = Data
     ds.rows.append(Row("unbalanced weight", "all", "70 g – 130 g", None if w is None else float(w.max()), "g",
                        "not computed" if w is None else "explained", n,
                        "" if w is None else f"{w.min():.0f}–{w.max():.0f} g"))
-    return ds

@@ -203,28 +203,7 @@ class ExcavatorEnvironment:
         st.teeth = (X, Y, Z)
         r = math.hypot(X, Z)
         erx, erz = (X / r, Z / r) if r > 1e-9 else (0.0, 1.0)
-
-        # -- walls: the workspace, the stretch limit, the cabin ------------------------------------
-        walls = []
-        e = self.workspace.error(cx, cy, cz)
-        if e != (0.0, 0.0, 0.0):
-            walls.append("workspace")
-            for row in (BOTTOM, TOP):
-                for axis in range(3):
-                    if e[axis] != 0.0:
-                        merge_contact(cmd, row, axis, e[axis])
-        dr, dy = r - m.pivot_r, Y - m.pivot_h
-        rho = math.hypot(dr, dy)
-        if rho > m.reach:
-            walls.append("stretch")
-            k = (m.reach / rho - 1.0) / m.scale
-            self._wall(cmd, k * dr * erx, k * dy, k * dr * erz)
-        if r < m.cabin_r:
-            walls.append("cabin")
-            k = (m.cabin_r - r) / m.scale
-            self._wall(cmd, k * erx, 0.0, k * erz)
-        st.walls = tuple(walls)
-
+        self._walls(cmd, (cx, cy, cz), (X, Y, Z), r, erx, erz)
         # -- no rotation about axes in the boom plane: keep j6 in it ---------------------------------
         nx, nz = erz, -erx  # the plane's normal, j × e_r
         delta = ax * nx + az * nz
@@ -236,8 +215,45 @@ class ExcavatorEnvironment:
         cmd[TOP, CMD_FEXT + 2] -= f * nz
         cmd[BOTTOM, CMD_FEXT] += f * nx
         cmd[BOTTOM, CMD_FEXT + 2] += f * nz
+        fx, fy, fz = self._ground(cmd, (cx, cy, cz), (vx, vy, vz), (u1, w1, q1, u2, w2, q2), X, Z)
+        if fx or fy or fz:
+            for row in (BOTTOM, TOP):
+                cmd[row, CMD_FEXT] += 0.5 * fx
+                cmd[row, CMD_FEXT + 1] += 0.5 * fy
+                cmd[row, CMD_FEXT + 2] += 0.5 * fz
+        return cmd
 
-        # -- ground ---------------------------------------------------------------------------------
+    def _walls(self, cmd: NDArray[np.float64], c: tuple[float, float, float], teeth: tuple[float, float, float],
+               r: float, erx: float, erz: float) -> None:
+        """The kinematic limits as stiff walls: the workspace box, the stretch limit, the cabin."""
+        st, m = self._state, self.machine
+        walls = []
+        e = self.workspace.error(*c)
+        if e != (0.0, 0.0, 0.0):
+            walls.append("workspace")
+            for row in (BOTTOM, TOP):
+                for axis in range(3):
+                    if e[axis] != 0.0:
+                        merge_contact(cmd, row, axis, e[axis])
+        dr, dy = r - m.pivot_r, teeth[1] - m.pivot_h
+        rho = math.hypot(dr, dy)
+        if rho > m.reach:
+            walls.append("stretch")
+            k = (m.reach / rho - 1.0) / m.scale
+            self._wall(cmd, k * dr * erx, k * dy, k * dr * erz)
+        if r < m.cabin_r:
+            walls.append("cabin")
+            k = (m.cabin_r - r) / m.scale
+            self._wall(cmd, k * erx, 0.0, k * erz)
+        st.walls = tuple(walls)
+
+    def _ground(self, cmd: NDArray[np.float64], c: tuple[float, float, float], v: tuple[float, float, float],
+                tips_v: tuple[float, ...], X: float, Z: float) -> tuple[float, float, float]:
+        """In the ground: entry impulse, digging forces [13] and soil; above it: air damping (into
+        ``cmd``), the load and dumping. Returns the centre force (N) still to split on the tips."""
+        st, m = self._state, self.machine
+        cx, cy, cz = c
+        vx, vy, vz = v
         d = m.ground_y - cy
         fx = fy = fz = 0.0
         # hysteresis: out of the ground only once the teeth are exit_margin above it, so encoder
@@ -267,31 +283,23 @@ class ExcavatorEnvironment:
             self._prev_h = (cx, cz)
             st.soil = min(m.capacity, st.soil + m.bucket_w * m.scale * d * ds)
             st.trench.add(cx, cy, cz, m.scale * d)
-        else:
-            if st.in_ground:
-                st.in_ground = False
-                st.trench.end_stroke()
-            st.depth = 0.0
-            b = self.air_damping
-            cmd[BOTTOM, CMD_FEXT] -= b * u1
-            cmd[BOTTOM, CMD_FEXT + 1] -= b * w1
-            cmd[BOTTOM, CMD_FEXT + 2] -= b * q1
-            cmd[TOP, CMD_FEXT] -= b * u2
-            cmd[TOP, CMD_FEXT + 1] -= b * w2
-            cmd[TOP, CMD_FEXT + 2] -= b * q2
-            if st.soil > 0.0:
-                if st.bucket_angle > self.dump_angle:
-                    st.mounds.append((X, Z, st.soil))
-                    st.soil = 0.0
-                    st.dumps += 1
-                else:
-                    fy -= self.g_load * st.soil
-        if fx or fy or fz:
-            for row in (BOTTOM, TOP):
-                cmd[row, CMD_FEXT] += 0.5 * fx
-                cmd[row, CMD_FEXT + 1] += 0.5 * fy
-                cmd[row, CMD_FEXT + 2] += 0.5 * fz
-        return cmd
+            return fx, fy, fz
+        if st.in_ground:
+            st.in_ground = False
+            st.trench.end_stroke()
+        st.depth = 0.0
+        b = self.air_damping
+        for row, off in ((BOTTOM, 0), (TOP, 3)):
+            for axis in range(3):
+                cmd[row, CMD_FEXT + axis] -= b * tips_v[off + axis]
+        if st.soil > 0.0:
+            if st.bucket_angle > self.dump_angle:
+                st.mounds.append((X, Z, st.soil))
+                st.soil = 0.0
+                st.dumps += 1
+            else:
+                fy -= self.g_load * st.soil
+        return fx, fy, fz
 
     def _wall(self, cmd: NDArray[np.float64], ex: float, ey: float, ez: float) -> None:
         for row in (BOTTOM, TOP):

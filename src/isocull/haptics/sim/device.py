@@ -61,7 +61,7 @@ class SimulatedPen:
         substeps: MuJoCo steps per period (timestep = period / substeps).
         encoder_counts: counts per revolution the readings are quantized to (§8.2: 4000); 0 = exact.
         hand: a :class:`Hand` acting on the pen, or None.
-        masses, damping, friction, torque_limits: passed to :func:`isocull.haptics.mjmodel.pen_mjcf`.
+        masses, damping, friction, torque_limits: passed to :func:`isocull.haptics.sim.mjmodel.pen_mjcf`.
 
     Attributes:
         model, data: the MuJoCo model and state.

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -87,7 +88,7 @@ class LinkMasses:
     catalogue or drawing estimates) so that :func:`task_mass_matrix` at home reproduces the diagonal
     of (8.2) (184, 231, 162 g; 10760, 11830 g·cm²: −3, +2, +4, +4, −6 %). ``counterbalance`` (103 g
     per waist) makes the unbalanced weight over the translational workspace (pen along j) start
-    at Table 8.1's 70 g (:func:`isocull.haptics.device.counterbalance_for`); §8.2's rule "as much as
+    at Table 8.1's 70 g (:func:`isocull.haptics.sim.weight.counterbalance_for`); §8.2's rule "as much as
     possible without falling up" alone would allow ≈ 190 g in this model.
     (8.2)'s rotational terms exceed l8² times the translational ones (I_i − l8² D_zz ≈ 2660 g·cm²,
     I_k − l8² D_xx ≈ 3290 g·cm² for l8 = 7 cm), which only pen mass outside the tips supplies: hence
@@ -177,6 +178,75 @@ def _v(x, digits: int = 9) -> str:
 # MJCF
 
 
+def _inertials(design: PenDesign, mm: LinkMasses) -> tuple[str, str, str, str]:
+    """The ``<inertial>`` elements of a waist body, a proximal and a distal link, and the pen."""
+    l1, l2, l3, l8 = design.l1, design.l2, design.l3, design.l8
+    arm_r, pen_r = mm.arm_radius, mm.pen_radius
+    waist_parts = [_ring(mm.frame, mm.frame_gyration, (1, 0, 0))]
+    for sx in (-l1, l1):
+        waist_parts.append(_cylinder(mm.motor, (sx, 0, mm.motor_offset), (0, 0, 1), mm.motor_radius, mm.motor_length))
+        if mm.counterbalance > 0:
+            waist_parts.append(_ball(mm.counterbalance / 2, (sx, -mm.counterbalance_arm, mm.motor_offset), 1.0))
+    prox_parts = [_tube(mm.proximal, (0, 0, 0), (l2, 0, 0), arm_r), _ball(mm.elbow, (l2, 0, 0))]
+    dist_parts = [_tube(mm.distal, (0, 0, 0), (l3, 0, 0), arm_r), _ball(mm.tip / 2, (l3, 0, 0))]
+    half = mm.pen_length / 2
+    pen_parts = [_tube(mm.pen_tube, (0, -half, 0), (0, half, 0), pen_r),
+                 _ball(mm.pen_end, (0, -half, 0)), _ball(mm.pen_end, (0, half, 0)),
+                 _ball(mm.ujoint, (0, -l8, 0)), _ball(mm.ujoint, (0, l8, 0))]
+    return tuple(_inertial(p) for p in (waist_parts, prox_parts, dist_parts, pen_parts))  # type: ignore[return-value]
+
+
+def _elbow_stops(design: PenDesign, elbow_stops_deg: tuple[float, float] | None, timestep: float) -> dict[str, str]:
+    """Per side ("l", "r") the elbow hinge's ``limited``/``range`` attributes ("" without stops)."""
+    stops = {"l": "", "r": ""}
+    if elbow_stops_deg is not None:  # the distal link turns by −σ from its proximal one (σ the branch)
+        lo, hi = (math.radians(v) for v in elbow_stops_deg)
+        for side, sigma in (("l", design.left), ("r", design.right)):
+            rng = (-hi, -lo) if sigma > 0 else (lo, hi)
+            stops[side] = f' limited="true" range="{rng[0]:.9g} {rng[1]:.9g}" solreflimit="{2 * timestep:.9g} 1"'
+    return stops
+
+
+def _linkage(design: PenDesign, mm: LinkMasses, inertials: tuple[str, str, str, str], joints: dict[str, Any],
+             p: int, y: float, quat: str) -> str:
+    """The MJCF body tree of linkage ``p`` (waist, two proximal and two distal links, tip sites)."""
+    l1, l2, l3 = design.l1, design.l2, design.l3
+    h = design.l4_sign * design.l4
+    waist_in, prox_in, dist_in, _ = inertials
+    ds, dw, fs, fw, pdamp, stops = (joints[k] for k in ("ds", "dw", "fs", "fw", "pdamp", "stops"))
+    arm_r = mm.arm_radius
+    geo = 'contype="0" conaffinity="0"'
+    z0, z1 = (mm.motor_offset - mm.motor_length / 2) * _CM, (mm.motor_offset + mm.motor_length / 2) * _CM
+    motors = "".join(
+        f'\n      <geom type="cylinder" fromto="{sx * _CM:.9g} 0 {z0:.9g} {sx * _CM:.9g} 0 {z1:.9g}" '
+        f'size="{mm.motor_radius * _CM:.9g}" {geo} rgba=".6 .6 .8 1"/>'
+        f'\n      <geom type="sphere" pos="{_v((sx * _CM, -mm.counterbalance_arm * _CM, mm.motor_offset * _CM))}" '
+        f'size="0.01" {geo} rgba=".8 .8 .8 1"/>' for sx in (-l1, l1))
+    arms = []
+    for side, sx in (("l", -l1), ("r", l1)):
+        arms.append(f"""
+      <body name="prox_{side}{p}" pos="{_v((sx * _CM, 0, 0))}">
+        <joint name="{'left' if side == 'l' else 'right'}{p}" type="hinge" axis="0 0 1" damping="{ds:.9g}"
+               frictionloss="{fs:.9g}" armature="{mm.shoulder_rotor * _GCM2:.9g}"/>
+        {prox_in}
+        <geom type="capsule" fromto="0 0 0 {l2 * _CM:.9g} 0 0" size="{arm_r * _CM:.9g}" {geo} rgba=".2 .2 .2 1"/>
+        <body name="dist_{side}{p}" pos="{l2 * _CM:.9g} 0 0">
+          <joint name="elbow_{side}{p}" type="hinge" axis="0 0 1" damping="{pdamp:.9g}"{stops[side]}/>
+          {dist_in}
+          <geom type="capsule" fromto="0 0 0 {l3 * _CM:.9g} 0 0" size="{arm_r * _CM:.9g}" {geo} rgba=".3 .3 .3 1"/>
+          <site name="tip_{side}{p}" pos="{l3 * _CM:.9g} 0 0" size="0.004"/>
+        </body>
+      </body>""")
+    return f"""
+    <body name="waist{p}" pos="{_v((0, y * _CM, h * _CM))}" quat="{quat}">
+      <joint name="waist{p}" type="hinge" axis="1 0 0" damping="{dw:.9g}" frictionloss="{fw:.9g}"
+             armature="{mm.waist_rotor * _GCM2:.9g}"/>
+      {waist_in}
+      <geom type="cylinder" fromto="{-l1 * _CM:.9g} 0 0 {l1 * _CM:.9g} 0 0" size="0.012" {geo} rgba=".7 .7 .7 1"/>
+{motors}{''.join(arms)}
+    </body>"""
+
+
 def pen_mjcf(design: PenDesign = PenDesign(), *, masses: LinkMasses | None = None,
              damping: tuple[float, float] = (0.002, 0.005), friction: tuple[float, float] = (0.10, 0.45),
              torque_limits: tuple[float, float] = (100.0, 200.0), timestep: float = 5e-4,
@@ -202,65 +272,19 @@ def pen_mjcf(design: PenDesign = PenDesign(), *, masses: LinkMasses | None = Non
         The MJCF text (SI units), with a ``home`` keyframe at (8.2)'s home pose where it is reachable.
     """
     mm = masses or LinkMasses()
-    l1, l2, l3, l6, l8 = design.l1, design.l2, design.l3, design.l6, design.l8
-    h = design.l4_sign * design.l4
-    ds, dw = damping[0] * _CM, damping[1] * _CM
-    fs, fw = friction[0] * _CM, friction[1] * _CM
-    ts, tw = torque_limits[0] * _CM, torque_limits[1] * _CM
+    l6, l8 = design.l6, design.l8
     pdamp = passive_damping * _CM
-    arm_r, pen_r = mm.arm_radius, mm.pen_radius
+    pen_r = mm.pen_radius
     geo = 'contype="0" conaffinity="0"'
-
-    waist_parts = [_ring(mm.frame, mm.frame_gyration, (1, 0, 0))]
-    for sx in (-l1, l1):
-        waist_parts.append(_cylinder(mm.motor, (sx, 0, mm.motor_offset), (0, 0, 1), mm.motor_radius, mm.motor_length))
-        if mm.counterbalance > 0:
-            waist_parts.append(_ball(mm.counterbalance / 2, (sx, -mm.counterbalance_arm, mm.motor_offset), 1.0))
-    prox_parts = [_tube(mm.proximal, (0, 0, 0), (l2, 0, 0), arm_r), _ball(mm.elbow, (l2, 0, 0))]
-    dist_parts = [_tube(mm.distal, (0, 0, 0), (l3, 0, 0), arm_r), _ball(mm.tip / 2, (l3, 0, 0))]
+    inertials = _inertials(design, mm)
     half = mm.pen_length / 2
-    pen_parts = [_tube(mm.pen_tube, (0, -half, 0), (0, half, 0), pen_r),
-                 _ball(mm.pen_end, (0, -half, 0)), _ball(mm.pen_end, (0, half, 0)),
-                 _ball(mm.ujoint, (0, -l8, 0)), _ball(mm.ujoint, (0, l8, 0))]
-    waist_in, prox_in, dist_in, pen_in = (_inertial(p) for p in (waist_parts, prox_parts, dist_parts, pen_parts))
-    z0, z1 = (mm.motor_offset - mm.motor_length / 2) * _CM, (mm.motor_offset + mm.motor_length / 2) * _CM
-    motors = "".join(
-        f'\n      <geom type="cylinder" fromto="{sx * _CM:.9g} 0 {z0:.9g} {sx * _CM:.9g} 0 {z1:.9g}" '
-        f'size="{mm.motor_radius * _CM:.9g}" {geo} rgba=".6 .6 .8 1"/>'
-        f'\n      <geom type="sphere" pos="{_v((sx * _CM, -mm.counterbalance_arm * _CM, mm.motor_offset * _CM))}" '
-        f'size="0.01" {geo} rgba=".8 .8 .8 1"/>' for sx in (-l1, l1))
-
-    stops = {"l": "", "r": ""}
-    if elbow_stops_deg is not None:  # the distal link turns by −σ from its proximal one (σ the branch)
-        lo, hi = (math.radians(v) for v in elbow_stops_deg)
-        for side, sigma in (("l", design.left), ("r", design.right)):
-            rng = (-hi, -lo) if sigma > 0 else (lo, hi)
-            stops[side] = f' limited="true" range="{rng[0]:.9g} {rng[1]:.9g}" solreflimit="{2 * timestep:.9g} 1"'
+    pen_in = inertials[3]
+    joints = {"ds": damping[0] * _CM, "dw": damping[1] * _CM, "fs": friction[0] * _CM, "fw": friction[1] * _CM,
+              "pdamp": pdamp, "stops": _elbow_stops(design, elbow_stops_deg, timestep)}
+    ts, tw = torque_limits[0] * _CM, torque_limits[1] * _CM
 
     def linkage(p: int, y: float, quat: str) -> str:
-        arms = []
-        for side, sx in (("l", -l1), ("r", l1)):
-            arms.append(f"""
-      <body name="prox_{side}{p}" pos="{_v((sx * _CM, 0, 0))}">
-        <joint name="{'left' if side == 'l' else 'right'}{p}" type="hinge" axis="0 0 1" damping="{ds:.9g}"
-               frictionloss="{fs:.9g}" armature="{mm.shoulder_rotor * _GCM2:.9g}"/>
-        {prox_in}
-        <geom type="capsule" fromto="0 0 0 {l2 * _CM:.9g} 0 0" size="{arm_r * _CM:.9g}" {geo} rgba=".2 .2 .2 1"/>
-        <body name="dist_{side}{p}" pos="{l2 * _CM:.9g} 0 0">
-          <joint name="elbow_{side}{p}" type="hinge" axis="0 0 1" damping="{pdamp:.9g}"{stops[side]}/>
-          {dist_in}
-          <geom type="capsule" fromto="0 0 0 {l3 * _CM:.9g} 0 0" size="{arm_r * _CM:.9g}" {geo} rgba=".3 .3 .3 1"/>
-          <site name="tip_{side}{p}" pos="{l3 * _CM:.9g} 0 0" size="0.004"/>
-        </body>
-      </body>""")
-        return f"""
-    <body name="waist{p}" pos="{_v((0, y * _CM, h * _CM))}" quat="{quat}">
-      <joint name="waist{p}" type="hinge" axis="1 0 0" damping="{dw:.9g}" frictionloss="{fw:.9g}"
-             armature="{mm.waist_rotor * _GCM2:.9g}"/>
-      {waist_in}
-      <geom type="cylinder" fromto="{-l1 * _CM:.9g} 0 0 {l1 * _CM:.9g} 0 0" size="0.012" {geo} rgba=".7 .7 .7 1"/>
-{motors}{''.join(arms)}
-    </body>"""
+        return _linkage(design, mm, inertials, joints, p, y, quat)
 
     sol = f'solref="{2 * timestep:.9g} 1" solimp="0.9999 0.9999 0.001 0.5 2"'
     eqs = "\n".join([f'    <connect name="loop{p}" site1="tip_l{p}" site2="tip_r{p}" {sol}/>' for p in (1, 2)]
