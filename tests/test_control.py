@@ -491,3 +491,33 @@ def test_braking_pulse_rearms_only_after_brake_rearm_out_of_contact():
     assert st.f_prev[0, 1] == pytest.approx(pd + KB_V * 4.0, abs=1e-12)
     with pytest.raises(StudyError, match="control.brake_rearm"):
         C.ControllerParams(brake_rearm=-1.0)
+
+
+def test_haptics_layer_imports_only_what_it_may():
+    """isocull.haptics imports (module level or lazily) only isocull.errors, .result, .model, .robots and
+    itself — never isocull.viz, .cli, .engine, .search, .study or .api — and MuJoCo only under
+    isocull.haptics.sim (and the shim isocull.haptics.device); importing the protocol, the controller
+    and the environments loads no MuJoCo."""
+    import ast
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import isocull.haptics as pkg
+
+    root = Path(pkg.__file__).parent
+    allowed = ("isocull.errors", "isocull.result", "isocull.model", "isocull.robots", "isocull.haptics")
+    for path in root.rglob("*.py"):
+        rel = path.relative_to(root).as_posix()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
+                [node.module] if isinstance(node, ast.ImportFrom) and node.module and not node.level else [])
+            for name in names:
+                if name.split(".")[0] == "isocull":
+                    assert name.startswith(allowed), f"{rel} imports {name}"
+                if name.split(".")[0] == "mujoco":
+                    assert rel.startswith("sim/"), f"{rel} imports mujoco"
+    code = ("import sys, isocull.haptics.protocol, isocull.haptics.control, isocull.haptics.environments, "
+            "isocull.haptics.loop, isocull.haptics.corner, isocull.haptics.demo; "
+            "assert 'mujoco' not in sys.modules and 'isocull.viz' not in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -12,10 +12,9 @@ Units: cm, N, N·cm, s, rad (energies in N·cm) at this interface; SI inside MuJ
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
-
-import math
 
 import mujoco
 import numpy as np
@@ -53,7 +52,7 @@ class PenState:
 
 
 class SimulatedPen:
-    """The Twin-Pantograph pen simulated in MuJoCo (§8.2), implementing :class:`Device`.
+    """The Twin-Pantograph pen simulated in MuJoCo (§8.2), implementing :class:`~isocull.haptics.protocol.Device`.
 
     Args:
         design: the geometry (default: Table 7.6's optimum).
