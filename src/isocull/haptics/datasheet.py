@@ -287,16 +287,12 @@ def workspace_extents(design: PenDesign, ujoint_max_deg: float = 90.0) -> list[t
 def _model(design: PenDesign, what: str) -> Any:
     """The link-mass model's home mass diagonal (g, g·cm²) or unbalanced weights (g); None without it."""
     try:  # optional and heavy (MuJoCo): imported only here
-        import mujoco  # noqa: PLC0415
-        from isocull.haptics.sim import mjmodel, weight  # noqa: PLC0415
+        from isocull.haptics.sim import weight  # noqa: PLC0415
     except ImportError:
         return None
     if what == "weight":
         return weight.unbalanced_weight(design)
-    model = mjmodel.build_model(design)
-    data = mujoco.MjData(model)
-    mjmodel.set_pose(model, data, design, HOME)
-    return np.diag(mjmodel.task_mass_matrix(model, data, design))
+    return np.diag(weight.home_task_mass(design))
 
 
 def _matches(name: str, i: int, ours: float, interval: tuple[float, float] | None = None) -> bool:

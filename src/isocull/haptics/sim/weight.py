@@ -22,8 +22,8 @@ from isocull.haptics.pen import HOME, PenDesign, joints_from_tips
 from isocull.haptics.sim import mjmodel as mj
 from isocull.haptics.sim.device import SimulatedPen
 
-__all__ = ["counterbalance_for", "gravity_fit", "linkage_weight_forces", "realtime_factor", "unbalanced_weight",
-           "workspace_poses"]
+__all__ = ["counterbalance_for", "gravity_fit", "home_task_mass", "linkage_weight_forces", "realtime_factor",
+           "unbalanced_weight", "workspace_poses"]
 
 _J = (0.0, 1.0, 0.0)
 
@@ -52,6 +52,15 @@ def workspace_poses(tilt_deg: float = 0.0, n: int = 3) -> list[tuple[tuple[float
         axes += [(s, c, 0.0), (-s, c, 0.0), (0.0, c, s), (0.0, c, -s)]
     grid = [np.linspace(-6, 6, n), np.linspace(-3.75, 3.75, n), np.linspace(16.25, 23.75, n)]
     return [(tuple(map(float, cen)), a) for cen in itertools.product(*grid) for a in axes]
+
+
+def home_task_mass(design: PenDesign = PenDesign()) -> NDArray[np.float64]:
+    """(8.1)'s task-space mass matrix D of the link-mass model at home (5 × 5, (8.2)'s printed units:
+    g, g·cm, g·cm²; :func:`isocull.haptics.sim.mjmodel.task_mass_matrix`)."""
+    model = mj.build_model(design)
+    data = mujoco.MjData(model)
+    mj.set_pose(model, data, design, HOME)
+    return mj.task_mass_matrix(model, data, design)
 
 
 def unbalanced_weight(design: PenDesign = PenDesign(), masses: mj.LinkMasses | None = None,
