@@ -39,9 +39,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from isocull.haptics.environments.base import (
-    BOTTOM, COL_FEXT, N_COLS, STIFF_BOX, TOP, BoundingBox, Gains, PointTrail, Script, Sense, as_xyz, merge_contact,
-)
+from isocull.haptics.environments.base import BoundingBox, PointTrail, Script, as_xyz, merge_contact
+from isocull.haptics.protocol import BOTTOM, CMD_FEXT, CMD_WIDTH, Gains, STIFF_BOX, Sense, TOP
 
 __all__ = ["Excavator", "ExcavatorEnvironment", "ExcavatorState", "WALL_GAINS", "demo"]
 
@@ -171,7 +170,7 @@ class ExcavatorEnvironment:
         self.k_soil, self.c_cut, self.v_cut, self.b_soil = k_soil, c_cut, v_cut, b_soil
         self.g_load, self.dump_angle = g_load, dump_angle
         self.k_rot, self.b_rot = k_rot, b_rot
-        self._template = np.zeros((2, N_COLS))
+        self._template = np.zeros((2, CMD_WIDTH))
         gains.write(self._template, BOTTOM)
         gains.write(self._template, TOP)
         self._state = ExcavatorState()
@@ -204,17 +203,39 @@ class ExcavatorEnvironment:
         st.teeth = (X, Y, Z)
         r = math.hypot(X, Z)
         erx, erz = (X / r, Z / r) if r > 1e-9 else (0.0, 1.0)
+        self._walls(cmd, (cx, cy, cz), (X, Y, Z), r, erx, erz)
+        # -- no rotation about axes in the boom plane: keep j6 in it ---------------------------------
+        nx, nz = erz, -erx  # the plane's normal, j × e_r
+        delta = ax * nx + az * nz
+        st.out_of_plane = delta
+        st.bucket_angle = math.atan2(ax * erx + az * erz, ay)
+        rel = 0.5 * ((u2 - u1) * nx + (q2 - q1) * nz)
+        f = self.k_rot * half * delta + self.b_rot * rel
+        cmd[TOP, CMD_FEXT] -= f * nx
+        cmd[TOP, CMD_FEXT + 2] -= f * nz
+        cmd[BOTTOM, CMD_FEXT] += f * nx
+        cmd[BOTTOM, CMD_FEXT + 2] += f * nz
+        fx, fy, fz = self._ground(cmd, (cx, cy, cz), (vx, vy, vz), (u1, w1, q1, u2, w2, q2), X, Z)
+        if fx or fy or fz:
+            for row in (BOTTOM, TOP):
+                cmd[row, CMD_FEXT] += 0.5 * fx
+                cmd[row, CMD_FEXT + 1] += 0.5 * fy
+                cmd[row, CMD_FEXT + 2] += 0.5 * fz
+        return cmd
 
-        # -- walls: the workspace, the stretch limit, the cabin ------------------------------------
+    def _walls(self, cmd: NDArray[np.float64], c: tuple[float, float, float], teeth: tuple[float, float, float],
+               r: float, erx: float, erz: float) -> None:
+        """The kinematic limits as stiff walls: the workspace box, the stretch limit, the cabin."""
+        st, m = self._state, self.machine
         walls = []
-        e = self.workspace.error(cx, cy, cz)
+        e = self.workspace.error(*c)
         if e != (0.0, 0.0, 0.0):
             walls.append("workspace")
             for row in (BOTTOM, TOP):
                 for axis in range(3):
                     if e[axis] != 0.0:
                         merge_contact(cmd, row, axis, e[axis])
-        dr, dy = r - m.pivot_r, Y - m.pivot_h
+        dr, dy = r - m.pivot_r, teeth[1] - m.pivot_h
         rho = math.hypot(dr, dy)
         if rho > m.reach:
             walls.append("stretch")
@@ -226,19 +247,13 @@ class ExcavatorEnvironment:
             self._wall(cmd, k * erx, 0.0, k * erz)
         st.walls = tuple(walls)
 
-        # -- no rotation about axes in the boom plane: keep j6 in it ---------------------------------
-        nx, nz = erz, -erx  # the plane's normal, j × e_r
-        delta = ax * nx + az * nz
-        st.out_of_plane = delta
-        st.bucket_angle = math.atan2(ax * erx + az * erz, ay)
-        rel = 0.5 * ((u2 - u1) * nx + (q2 - q1) * nz)
-        f = self.k_rot * half * delta + self.b_rot * rel
-        cmd[TOP, COL_FEXT] -= f * nx
-        cmd[TOP, COL_FEXT + 2] -= f * nz
-        cmd[BOTTOM, COL_FEXT] += f * nx
-        cmd[BOTTOM, COL_FEXT + 2] += f * nz
-
-        # -- ground ---------------------------------------------------------------------------------
+    def _ground(self, cmd: NDArray[np.float64], c: tuple[float, float, float], v: tuple[float, float, float],
+                tips_v: tuple[float, ...], X: float, Z: float) -> tuple[float, float, float]:
+        """In the ground: entry impulse, digging forces [13] and soil; above it: air damping (into
+        ``cmd``), the load and dumping. Returns the centre force (N) still to split on the tips."""
+        st, m = self._state, self.machine
+        cx, cy, cz = c
+        vx, vy, vz = v
         d = m.ground_y - cy
         fx = fy = fz = 0.0
         # hysteresis: out of the ground only once the teeth are exit_margin above it, so encoder
@@ -268,31 +283,23 @@ class ExcavatorEnvironment:
             self._prev_h = (cx, cz)
             st.soil = min(m.capacity, st.soil + m.bucket_w * m.scale * d * ds)
             st.trench.add(cx, cy, cz, m.scale * d)
-        else:
-            if st.in_ground:
-                st.in_ground = False
-                st.trench.end_stroke()
-            st.depth = 0.0
-            b = self.air_damping
-            cmd[BOTTOM, COL_FEXT] -= b * u1
-            cmd[BOTTOM, COL_FEXT + 1] -= b * w1
-            cmd[BOTTOM, COL_FEXT + 2] -= b * q1
-            cmd[TOP, COL_FEXT] -= b * u2
-            cmd[TOP, COL_FEXT + 1] -= b * w2
-            cmd[TOP, COL_FEXT + 2] -= b * q2
-            if st.soil > 0.0:
-                if st.bucket_angle > self.dump_angle:
-                    st.mounds.append((X, Z, st.soil))
-                    st.soil = 0.0
-                    st.dumps += 1
-                else:
-                    fy -= self.g_load * st.soil
-        if fx or fy or fz:
-            for row in (BOTTOM, TOP):
-                cmd[row, COL_FEXT] += 0.5 * fx
-                cmd[row, COL_FEXT + 1] += 0.5 * fy
-                cmd[row, COL_FEXT + 2] += 0.5 * fz
-        return cmd
+            return fx, fy, fz
+        if st.in_ground:
+            st.in_ground = False
+            st.trench.end_stroke()
+        st.depth = 0.0
+        b = self.air_damping
+        for row, off in ((BOTTOM, 0), (TOP, 3)):
+            for axis in range(3):
+                cmd[row, CMD_FEXT + axis] -= b * tips_v[off + axis]
+        if st.soil > 0.0:
+            if st.bucket_angle > self.dump_angle:
+                st.mounds.append((X, Z, st.soil))
+                st.soil = 0.0
+                st.dumps += 1
+            else:
+                fy -= self.g_load * st.soil
+        return fx, fy, fz
 
     def _wall(self, cmd: NDArray[np.float64], ex: float, ey: float, ez: float) -> None:
         for row in (BOTTOM, TOP):
