@@ -25,8 +25,10 @@ from browser import playwright_and_chromium
 
 from isocull.cli.main import main
 from isocull.reproduce import Reproduction, study_path
-from isocull.viz.report import evaluate_workspace, mechanism_lines, reproduction_page
+from isocull.engine import evaluate_poses
+from isocull.robots import get_robot, known_robots
 from isocull.study.problem import Problem, load_study
+from isocull.viz.report import reproduction_page
 
 ROOT = Path(__file__).resolve().parents[1]
 FIGURE = ROOT / "docs" / "figures" / "report-example.png"
@@ -96,6 +98,19 @@ def test_report_shows_optimum_loops_effort_and_figures(pages, which):
     assert "all 121 poses" in page  # no subsampling for a small workspace
 
 
+def test_write_report_from_python_equals_the_command(pages, tmp_path):
+    """viz.report.write_report(STUDY, FILE) (solving through isocull.api) writes the page `isocull report` writes,
+    up to the wall and compile times; render_report of the result and problem gives that page too."""
+    from isocull.api import solve
+    from isocull.viz.report import render_report, write_report
+
+    wall = re.compile(r"<tr><th>wall / compile</th><td>[^<]*</td></tr>")
+    out = write_report(STUDY, tmp_path / "w.html")
+    assert wall.sub("", out.read_text(encoding="utf-8")) == wall.sub("", pages.study)
+    problem = Problem.from_study(load_study(STUDY))
+    assert wall.sub("", render_report(solve(problem), problem, STUDY, STUDY)) == wall.sub("", pages.study)
+
+
 def test_report_of_a_result_without_its_study(pages, tmp_path):
     """A result that names no study still reports the optimum, the loops and the progress figure, and says that
     the σ maps and the drawing need --study; with --study they are back."""
@@ -112,61 +127,82 @@ def test_report_of_a_result_without_its_study(pages, tmp_path):
 
 
 def test_sigma_over_the_workspace_matches_the_engine():
-    """The optimum's σ_min and σ_max evaluated pose by pose have the extremes the search reported (min σ_min,
-    max σ_max, their ratio the GII); a subsample keeps the requested poses and the same values there."""
-    from isocull.search.culling import cull
+    """The optimum's σ_min and σ_max evaluated pose by pose (engine.evaluate_poses) have the extremes the search
+    reported (min σ_min, max σ_max, their ratio the GII (3.13)); a subsample keeps the requested poses and the same
+    values there, and so do poses given by index (sorted, each once); an index outside the workspace is refused."""
+    from isocull.api import cull
 
     problem = Problem.from_study(load_study(STUDY))
     res = cull(problem)
-    idx, lo, hi, k = evaluate_workspace(problem, res.design_index)
+    idx, lo, hi, k = evaluate_poses(problem, res.design_index)
     assert k == 1 and len(idx) == res.M == 121 and np.isfinite(lo).all()
     assert lo.min() == pytest.approx(res.sigma_min, rel=1e-12) and hi.max() == pytest.approx(res.sigma_max, rel=1e-12)
     assert lo.min() / hi.max() == pytest.approx(res.value, rel=1e-12)
-    sub, slo, shi, sk = evaluate_workspace(problem, res.design_index, max_poses=40, keep=(5, 77))
+    sub, slo, shi, sk = evaluate_poses(problem, res.design_index, max_poses=40, keep=(5, 77))
     assert sk == 2 and {5, 77} <= set(sub.tolist()) and len(sub) <= 40 + 2
     assert np.array_equal(slo, lo[sub]) and np.array_equal(shi, hi[sub])
+    some = evaluate_poses(problem, res.design_index, poses=[77, 3, 77, 120])
+    assert some.poses.tolist() == [3, 77, 120] and some.step == 1
+    assert np.array_equal(some.sigma_min, lo[[3, 77, 120]]) and np.array_equal(some.sigma_max, hi[[3, 77, 120]])
+    with pytest.raises(IndexError, match="121"):
+        evaluate_poses(problem, res.design_index, poses=[0, 121])
 
 
 def _length(a, b) -> float:
     return float(np.hypot(*(np.asarray(b) - np.asarray(a))))
 
 
+def _lines(robot: str, values: dict[str, float], pose: dict[str, float]):
+    return get_robot(robot).lines(values, pose)
+
+
 def test_mechanism_drawings_follow_the_kinematics():
-    """Each planar robot's drawing is its kinematic chain: links of the robot's lengths, ending at the pose
-    (the five-bar's two arms meet there); unreachable poses and robots without a drawing give None."""
+    """Each planar robot draws its kinematic chain (RobotBase.lines): links of the robot's lengths, ending at the
+    pose (the five-bar's two arms meet there); an unreachable pose gives no lines ([]), a robot without a drawing
+    None."""
     from isocull.robots import FiveBar
     from isocull.robots.five_bar import five_bar_point
 
-    (arm,) = mechanism_lines("planar-rr", {"l1": 8.0, "l2": 7.0, "elbow": 1.0}, {"x": 3.0, "y": 10.0})
+    (arm,) = _lines("planar-rr", {"l1": 8.0, "l2": 7.0, "elbow": 1.0}, {"x": 3.0, "y": 10.0})
     assert _length(arm[0], arm[1]) == pytest.approx(8.0) and _length(arm[1], arm[2]) == pytest.approx(7.0)
     assert tuple(arm[0]) == (0.0, 0.0) and arm[2] == pytest.approx([3.0, 10.0])
-    assert mechanism_lines("planar-elbow", {"l1": 5.0, "l2": 4.0, "elbow": 1.0}, {"x": 20.0, "y": 0.0}) is None
-    (rrr,) = mechanism_lines("planar-rrr", {"l1": 6.0, "l2": 6.0, "l3": 2.0, "elbow": -1.0}, {"x": 2.0, "y": 8.0, "theta": 1.2})
+    assert _lines("planar-elbow", {"l1": 5.0, "l2": 4.0, "elbow": 1.0}, {"x": 20.0, "y": 0.0}) == []
+    (rrr,) = _lines("planar-rrr", {"l1": 6.0, "l2": 6.0, "l3": 2.0, "elbow": -1.0}, {"x": 2.0, "y": 8.0, "theta": 1.2})
     assert [_length(rrr[i], rrr[i + 1]) for i in range(3)] == pytest.approx([6.0, 6.0, 2.0])
     assert math.atan2(*(rrr[3] - rrr[2])[::-1]) == pytest.approx(1.2) and rrr[3] == pytest.approx([2.0, 8.0])
-    (rpr,) = mechanism_lines("planar-rpr", {"l1": 2.0}, {"x": 1.0, "y": 6.0, "theta": 0.5})
+    assert _lines("planar-rrr", {"l1": 6.0, "l2": 6.0, "l3": 2.0, "elbow": 1.0}, {"x": 30.0, "y": 0.0, "theta": 0.0}) == []
+    (rpr,) = _lines("planar-rpr", {"l1": 2.0}, {"x": 1.0, "y": 6.0, "theta": 0.5})
     assert _length(rpr[1], rpr[2]) == pytest.approx(2.0) and rpr[2] == pytest.approx([1.0, 6.0])
-    par = mechanism_lines("planar-parallel", {"l1": 3.0, "l2": 4.0, "l3": 5.0, "l4": 20.0, "theta0": 30.0},
-                          {"x": 1.0, "y": -2.0, "theta": 0.3})
+    par = _lines("planar-parallel", {"l1": 3.0, "l2": 4.0, "l3": 5.0, "l4": 20.0, "theta0": 30.0},
+                 {"x": 1.0, "y": -2.0, "theta": 0.3})
     assert [_length(leg[0], (0, 0)) for leg in par[:3]] == pytest.approx([20.0] * 3)
     assert [_length(leg[1], (1.0, -2.0)) for leg in par[:3]] == pytest.approx([3.0, 4.0, 5.0])
     assert np.array_equal(par[3][0], par[3][-1]) and len(par[3]) == 4  # the closed platform
     v = {**FiveBar.defaults, "l1": 1.5, "l2": 7.5, "l5": 7.0, "l3": 9.5, "l4": 9.0}
-    base, left, right = mechanism_lines("five-bar", v, {"u": 0.2, "v": -0.3})
+    base, left, right = _lines("five-bar", v, {"u": 0.2, "v": -0.3})
     end = five_bar_point(np.array([v[n] for n in FiveBar.parameters]), np.array([0.2, -0.3]))
     assert base == pytest.approx(np.array([(-1.5, 0.0), (1.5, 0.0)]))
     assert left[2] == pytest.approx(end) and right[2] == pytest.approx(end)
     assert [_length(left[0], left[1]), _length(left[1], left[2])] == pytest.approx([7.0, 9.0])
     assert [_length(right[0], right[1]), _length(right[1], right[2])] == pytest.approx([7.5, 9.5])
-    assert mechanism_lines("stewart", {}, {}) is None
+    assert _lines("five-bar", {**v, "r": 100.0}, {"u": 0.0, "v": 0.0}) == []
+    assert _lines("stewart", {}, {}) is None
 
 
 def test_a_robot_without_a_drawing_says_so():
-    """For a robot the report cannot draw (a spatial one), the page gets a sentence instead of a figure."""
-    from isocull.viz.report import _mechanism_figure
+    """For a robot that cannot draw itself (a spatial one: lines is None), the page gets a sentence naming it and
+    the robots that draw instead of a figure; those are the six planar robots."""
+    from isocull.viz.report_figures import drawn_robots, mechanism_figure
 
-    uri, note = _mechanism_figure(SimpleNamespace(robot=SimpleNamespace(name="stewart")), None)
+    rob = get_robot("stewart")
+    problem = SimpleNamespace(robot=rob, design=SimpleNamespace(decode=lambda d: (dict(rob.defaults), None)),
+                              workspace=SimpleNamespace(names=rob.pose, points=np.zeros((3, len(rob.pose)))))
+    uri, note = mechanism_figure(problem, SimpleNamespace(design_index=0))
     assert uri is None and "No drawing" in note and "stewart" in note
+    drawn = ["five-bar", "planar-elbow", "planar-parallel", "planar-rpr", "planar-rr", "planar-rrr"]
+    assert drawn_robots() == drawn and f"({', '.join(drawn)})" in note
+    assert set(known_robots()) - set(drawn) and all(get_robot(n).lines(get_robot(n).defaults, {}) is None
+                                                   for n in set(known_robots()) - set(drawn))
 
 
 def _no_optimum(tmp_path):

@@ -375,3 +375,41 @@ def test_five_bar_3dof_distal_links_collinear_is_a_forward_singularity():
     J2, _ = fb.matrix("jacobian", (0.0, math.sqrt(48.0) + 1.0, 0.0))  # away from it: well conditioned
     s2 = np.linalg.svd(J2, compute_uv=False)
     assert s2[-1] / s2[0] > 1e-2
+
+
+@pytest.mark.parametrize("name", known_robots())
+def test_every_robot_draws_itself_or_says_it_cannot(name):
+    """RobotBase.lines at a reachable pose is None (the robot cannot be drawn: the spatial ones) or a non-empty
+    list of k × 2 float polylines (k ≥ 2) with finite points; for the serial arms the last chain ends at the
+    end point (x, y) of the pose."""
+    cls = get_robot(name)
+    x = [0.0, 0.0] if name == "five-bar" else [3.0, 4.0] + [0.0] * (len(cls.pose) - 2)
+    pose = dict(zip(cls.pose, x))
+    lines = cls.lines(dict(cls.defaults), pose)
+    if name not in ("five-bar", "planar-elbow", "planar-parallel", "planar-rpr", "planar-rr", "planar-rrr"):
+        assert lines is None
+        return
+    assert isinstance(lines, list) and lines
+    for ln in lines:
+        assert isinstance(ln, np.ndarray) and ln.dtype == np.float64 and ln.ndim == 2 and ln.shape[1] == 2
+        assert ln.shape[0] >= 2 and np.isfinite(ln).all()
+    if name in ("planar-rr", "planar-elbow", "planar-rrr", "planar-rpr"):
+        assert lines[-1][-1] == pytest.approx([3.0, 4.0]) and tuple(lines[-1][0]) == (0.0, 0.0)
+
+
+def test_drawing_uses_no_plotting_library():
+    """Robots return arrays only: importing every robot module and drawing leaves matplotlib unimported when it
+    was not imported before (plotting lives in isocull.viz)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import isocull
+
+    code = ("import sys; from isocull.robots import get_robot, known_robots\n"
+            "for n in known_robots():\n"
+            "    c = get_robot(n); c.lines(dict(c.defaults), dict.fromkeys(c.pose, 0.0))\n"
+            "assert 'matplotlib' not in sys.modules, 'matplotlib imported'\n")
+    src = str(Path(isocull.__file__).resolve().parents[1])  # this checkout's isocull, not an installed one
+    subprocess.run([sys.executable, "-c", code], check=True, env={**os.environ, "PYTHONPATH": src})

@@ -186,12 +186,14 @@ def _run(args, out: Console, err: Console) -> int:
 
 def _report(args, out: Console, err: Console) -> int:
     from isocull.errors import StudyError
-    from isocull.viz.report import write_report
+    from isocull.viz.report import load_input, render_report, report_output
 
     if args.max_poses < 1:
         raise StudyError("--max-poses", args.max_poses, "must be ≥ 1")
     log = None if args.quiet else (lambda m: err.print(m, markup=False, highlight=False))
-    path = write_report(args.input, args.output, study=args.study, max_poses=args.max_poses, log=log)
+    path = report_output(args.output)  # before any work
+    res, problem, study = load_input(args.input, args.study, log)  # a study is solved by isocull.api.solve
+    path.write_text(render_report(res, problem, args.input, study, max_poses=args.max_poses, log=log), encoding="utf-8")
     out.print(f"wrote {path}", markup=False, highlight=False, soft_wrap=True)
     return 0
 

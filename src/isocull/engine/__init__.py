@@ -1,1 +1,5 @@
 """engine"""
+
+from isocull.engine.evaluate import evaluate_poses
+
+__all__ = ["evaluate_poses"]

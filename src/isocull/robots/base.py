@@ -25,6 +25,9 @@ if ``x`` is reachable, or the distance from ``x`` to the reachable workspace
 distance feeds the augmented index s'' (5.28). A reachable but singular pose is
 reachable: write the (possibly infinite) matrix; non-finite entries are counted and
 treated as singular by the engine.
+
+A planar robot may also draw itself for the figures (:meth:`RobotBase.lines`): polylines of the
+mechanism in the plane, as arrays; plotting itself lives in :mod:`isocull.viz`, never here.
 """
 
 from __future__ import annotations
@@ -142,6 +145,20 @@ class RobotBase:
         out = np.full((s.rows, s.cols), np.nan)
         dist = float(s.kernel(self.vector(), x, out))
         return out, dist
+
+    @classmethod
+    def lines(cls, values: Mapping[str, float], pose: Mapping[str, float]) -> list[NDArray[np.float64]] | None:
+        """Polylines drawing the mechanism in the plane at a named pose, for plots.
+
+        Args:
+            values: every robot parameter by name (e.g. ``DesignSpace.decode``).
+            pose: the pose by coordinate name (``pose``).
+
+        Returns:
+            k × 2 arrays, joint to joint (a chain's base first, a closed loop's first point repeated at its
+            end); ``[]`` where the pose is unreachable; None (this default) for a robot that cannot be drawn.
+        """
+        return None
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]):

@@ -33,10 +33,13 @@ index values. (A.59) leaves out a rod's own m l³/12 about its centre; ``rod`` =
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
+import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from isocull.robots.base import MatrixSpec, RobotBase
 from isocull.robots.planar_elbow import add_congruence_inv_2x2
@@ -207,3 +210,17 @@ class FiveBar(RobotBase):
         "jacobian": MatrixSpec(2, 2, _jacobian, "(q̇2, q̇3) = J (ẋ3, ẏ3) (A.42), (A.52)", "parallel"),
         "mass": MatrixSpec(2, 2, _mass, "f = D ẍ, end-point inertia in g (A.53)–(A.64)", "mass"),
     }
+
+    @classmethod
+    def lines(cls, values: Mapping[str, float], pose: Mapping[str, float]) -> list[NDArray[np.float64]]:
+        """The linkage of Fig 5.6 at (u, v): the base (−l1, 0)–(l1, 0), then the left arm (l5, l4) and the right
+        arm (l2, l3), each actuator → elbow → end point (A.18, A.19); [] if an arm cannot reach the end point."""
+        v = values
+        px, py = five_bar_point(np.array([v[n] for n in cls.parameters]), np.array([pose["u"], pose["v"]]))
+        out = [np.array([(-v["l1"], 0.0), (v["l1"], 0.0)])]
+        for bx, a, c, sg in ((-v["l1"], v["l5"], v["l4"], v["left"]), (v["l1"], v["l2"], v["l3"], v["right"])):
+            gap, phi, _, _ = arm_angle_gradient(bx, a, c, px, py, sg)
+            if gap > 0:
+                return []
+            out.append(np.array([(bx, 0.0), (bx + a * math.cos(phi), a * math.sin(phi)), (px, py)]))
+        return out

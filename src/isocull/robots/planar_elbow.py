@@ -13,14 +13,18 @@ which is (A.67) written with the joint positions q0, q1, q2.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
+import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from isocull.robots.base import MatrixSpec, RobotBase
 
-__all__ = ["PlanarElbow", "add_congruence_inv_2x2", "add_task_mass_2r", "ik_2r", "jacobian_2r", "margin_forearm"]
+__all__ = ["PlanarElbow", "add_congruence_inv_2x2", "add_task_mass_2r", "ik_2r", "jacobian_2r", "lines_2r",
+           "margin_forearm"]
 
 
 def margin_forearm(l1: float, x_max: float, y: float, K: float) -> float:
@@ -48,6 +52,13 @@ def ik_2r(l1, l2, x, y, elbow):
     q2 = math.atan2(s2, c2)
     q1 = math.atan2(y, x) - math.atan2(l2 * s2, l1 + l2 * c2)
     return 0.0, q1, q2
+
+
+def lines_2r(values: Mapping[str, float], pose: Mapping[str, float]) -> list[NDArray[np.float64]]:
+    """The 2R arm (l1, l2, elbow) at the end point (x, y): base, elbow, end point; [] if unreachable (ik_2r)."""
+    l1 = values["l1"]
+    d, q1, _ = ik_2r(l1, values["l2"], pose["x"], pose["y"], values["elbow"])
+    return [] if d > 0 else [np.array([(0.0, 0.0), (l1 * math.cos(q1), l1 * math.sin(q1)), (pose["x"], pose["y"])])]
 
 
 @njit(cache=True, error_model="numpy")
@@ -139,3 +150,8 @@ class PlanarElbow(RobotBase):
         "jacobian": MatrixSpec(2, 2, _jacobian, "v = J q̇ (3.1)", "serial"),
         "jacobian_transpose": MatrixSpec(2, 2, _jacobian_t, "τ = Jᵀ f (3.2)", "serial"),
     }
+
+    @classmethod
+    def lines(cls, values: Mapping[str, float], pose: Mapping[str, float]) -> list[NDArray[np.float64]]:
+        """The arm of Fig 3.1 at (x, y): one chain base → elbow → end point; [] if unreachable."""
+        return lines_2r(values, pose)

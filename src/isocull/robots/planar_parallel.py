@@ -19,10 +19,13 @@ so every pose is reachable; a zero-length leg is singular (NaN entries).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
+import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from isocull.robots.base import MatrixSpec, RobotBase
 
@@ -67,3 +70,16 @@ class PlanarParallel(RobotBase):
     matrices: ClassVar[dict[str, MatrixSpec]] = {
         "jacobian": MatrixSpec(3, 3, _jacobian, "q̇ = J (ẋ, ẏ, θ̇) (A.66); f = Jᵀ τ (4.26)", "parallel"),
     }
+
+    @classmethod
+    def lines(cls, values: Mapping[str, float], pose: Mapping[str, float]) -> list[NDArray[np.float64]]:
+        """The 3-RPR of Fig 4.2 at (x, y, theta): legs B_i → P + R(θ) o_i (A.65), then the closed platform."""
+        v, x = values, pose
+        c, s, th0 = math.cos(x["theta"]), math.sin(x["theta"]), math.radians(v["theta0"])
+        legs, plat = [], []
+        for i in range(3):
+            phi = math.pi / 2 + i * 2 * math.pi / 3
+            ox, oy = v[f"l{i + 1}"] * math.cos(phi + th0), v[f"l{i + 1}"] * math.sin(phi + th0)
+            plat.append((x["x"] + c * ox - s * oy, x["y"] + s * ox + c * oy))
+            legs.append(np.array([(v["l4"] * math.cos(phi), v["l4"] * math.sin(phi)), plat[-1]]))
+        return [*legs, np.array([*plat, plat[0]])]

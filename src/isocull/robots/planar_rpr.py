@@ -15,10 +15,13 @@ reachable; a wrist at the base is singular (q1 undefined) and gives NaN entries.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
+import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from isocull.robots.base import MatrixSpec, RobotBase
 
@@ -61,3 +64,10 @@ class PlanarRPR(RobotBase):
     matrices: ClassVar[dict[str, MatrixSpec]] = {
         "jacobian": MatrixSpec(3, 3, _jacobian, "(ẋ, ẏ, θ̇) = J (q̇1, q̇2, q̇3) (A.75); (τ1, f2, τ3) = Jᵀ f (4.44)", "serial"),
     }
+
+    @classmethod
+    def lines(cls, values: Mapping[str, float], pose: Mapping[str, float]) -> list[NDArray[np.float64]]:
+        """The arm of Fig 4.9 at (x, y, theta): one chain base → wrist → end point (every pose is reachable)."""
+        x = pose
+        w = (x["x"] - values["l1"] * math.cos(x["theta"]), x["y"] - values["l1"] * math.sin(x["theta"]))
+        return [np.array([(0.0, 0.0), w, (x["x"], x["y"])])]

@@ -14,13 +14,16 @@ Units in the thesis: cm and g (m = 10 g/cm, m_q = 50 g, §4.4).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
+import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from isocull.robots.base import MatrixSpec, RobotBase
-from isocull.robots.planar_elbow import add_task_mass_2r, ik_2r, jacobian_2r
+from isocull.robots.planar_elbow import add_task_mass_2r, ik_2r, jacobian_2r, lines_2r
 
 __all__ = ["PlanarRR"]
 
@@ -90,3 +93,8 @@ class PlanarRR(RobotBase):
         "joint_mass": MatrixSpec(2, 2, _mjoint, "τ = M q̈ (A.68), (A.71)", "mass"),
         "mass": MatrixSpec(2, 2, _mass, "f = D ẍ, D = J⁻ᵀ M J⁻¹ (A.72), (A.73)", "mass"),
     }
+
+    @classmethod
+    def lines(cls, values: Mapping[str, float], pose: Mapping[str, float]) -> list[NDArray[np.float64]]:
+        """The arm of Fig 4.8 at (x, y): one chain base → elbow → end point; [] if unreachable."""
+        return lines_2r(values, pose)

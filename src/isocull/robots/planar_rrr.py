@@ -15,10 +15,13 @@ Unreachable poses: the wrist (x − l3 cos θ, y − l3 sin θ) lies outside the
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
+import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from isocull.robots.base import MatrixSpec, RobotBase
 from isocull.robots.planar_elbow import ik_2r
@@ -86,3 +89,12 @@ class PlanarRRR(RobotBase):
     matrices: ClassVar[dict[str, MatrixSpec]] = {
         "jacobian": MatrixSpec(3, 3, _jacobian, "(ẋ, ẏ, θ̇) = J q̇ (A.74); τ = Jᵀ f (4.37)", "serial"),
     }
+
+    @classmethod
+    def lines(cls, values: Mapping[str, float], pose: Mapping[str, float]) -> list[NDArray[np.float64]]:
+        """The arm of Fig 4.5 at (x, y, theta): one chain base → q1 → q2 → end point (ik_rrr); [] if unreachable."""
+        v, x = values, pose
+        d, q1, q2, _ = ik_rrr(v["l1"], v["l2"], v["l3"], x["x"], x["y"], x["theta"], v["elbow"])
+        e = np.array([v["l1"] * math.cos(q1), v["l1"] * math.sin(q1)])
+        w = e + v["l2"] * np.array([math.cos(q1 + q2), math.sin(q1 + q2)])
+        return [] if d > 0 else [np.array([(0.0, 0.0), e, w, (x["x"], x["y"])])]
