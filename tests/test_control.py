@@ -496,7 +496,7 @@ def test_braking_pulse_rearms_only_after_brake_rearm_out_of_contact():
 def test_haptics_layer_imports_only_what_it_may():
     """isocull.haptics imports (module level or lazily) only isocull.errors, .result, .model, .robots and
     itself — never isocull.viz, .cli, .engine, .search, .study or .api — and MuJoCo only under
-    isocull.haptics.sim (and the shim isocull.haptics.device); importing the protocol, the controller
+    isocull.haptics.sim; importing the protocol, the controller
     and the environments loads no MuJoCo."""
     import ast
     import subprocess

@@ -11,7 +11,7 @@ from isocull.haptics.pen import HOME, PenDesign, tip_jacobian, tips_from_joints
 from isocull.haptics.protocol import Device
 from isocull.haptics.sim import mjmodel as mj
 from isocull.haptics.sim.device import SimulatedPen
-from isocull.haptics.sim.hand import Hand
+from isocull.haptics.hand import Hand
 from isocull.haptics.sim.weight import realtime_factor, unbalanced_weight, workspace_poses
 
 DESIGN = PenDesign()

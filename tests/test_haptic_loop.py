@@ -10,7 +10,7 @@ import pytest
 from isocull.cli.main import main
 from isocull.haptics.corner import TOO_STIFF, run_corner, stability
 from isocull.haptics.environments.box import StiffBox
-from isocull.haptics.loop import Simulation
+from isocull.haptics.sim.session import Simulation
 from isocull.haptics.pen import HOME, PenDesign
 from isocull.haptics.protocol import THESIS_BOX_GAINS
 from isocull.haptics.sim.device import SimulatedPen

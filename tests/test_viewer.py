@@ -376,7 +376,7 @@ def test_browser_live_viewer_on_the_simulated_pen(browser, tmp_path):
     1 cm below the floor through the page's API gives a reaction force of about Kp_v × depth on the
     page's force readout, marks appear, and the page logs no errors. Screenshot saved (and, with
     ISOCULL_SCREENSHOT set, docs/figures/viewer-pencil-live.png)."""
-    from isocull.haptics.loop import Simulation
+    from isocull.haptics.sim.session import Simulation
 
     srv = ViewerServer(Simulation("pencil"), 0).start()
     pg = _Page(browser)

@@ -321,10 +321,10 @@ def bench_haptics(seconds: float = 3.0, n_steps: int = 20000) -> dict[str, Any]:
     """The haptic pen's loop (issue 11): one controller ``step`` (µs; target ≤ 20 µs) and the
     simulated pen's speed, simulated seconds per wall second (target ≥ 10× real time, one core).
 
-    Rows: ``control_step`` (:func:`isocull.haptics.control.bench_step`: one compiled PD+B cycle
+    Rows: ``control_step`` (:func:`isocull.haptics.bench.bench_step`: one compiled PD+B cycle
     against the stiff box, called from Python, and the same cycle inside one compiled loop);
     ``device`` (MuJoCo pen, joint PD policy, no hand); ``closed_loop`` (device + controller + §8.6
-    box + a hand dragging the pen: :class:`isocull.haptics.session.Simulation`); ``pencil`` (the
+    box + a hand dragging the pen: :class:`isocull.haptics.sim.session.Simulation`); ``pencil`` (the
     same with §8.5.1's pencil environment, a Python object). Real-time factors with CPU time
     beside wall time (CPU: the figure without other processes' competition for the core).
     """
@@ -332,9 +332,9 @@ def bench_haptics(seconds: float = 3.0, n_steps: int = 20000) -> dict[str, Any]:
 
     import numpy as np
 
-    from isocull.haptics.control import bench_step
-    from isocull.haptics.device import realtime_factor
-    from isocull.haptics.session import Simulation
+    from isocull.haptics.bench import bench_step
+    from isocull.haptics.sim.session import Simulation
+    from isocull.haptics.sim.weight import realtime_factor
 
     step = bench_step(n_steps)
     out: dict[str, Any] = {"control_step": {"us_per_step": step["us_per_step"],

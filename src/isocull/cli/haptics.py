@@ -237,7 +237,7 @@ def main_view(args: argparse.Namespace) -> int:
     if not isinstance(port, int) or not 0 <= port <= 65535:
         return _error(f"--port = {port!r}: must be 0..65535")
     try:
-        from isocull.haptics.loop import Simulation as SessionSimulation
+        from isocull.haptics.sim.session import Simulation as SessionSimulation
     except ImportError as exc:
         print(f"warning: the simulated device is not available (isocull.haptics.loop: {exc}); "
               "using the kinematic stand-in: the pen follows the hand, a floor at y = -9 cm pushes back "

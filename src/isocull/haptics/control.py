@@ -460,12 +460,3 @@ def fit_gravity(holding_force: Callable[[NDArray[np.float64], NDArray[np.float64
             A = np.column_stack([np.ones_like(x), x])
             coeffs[i, 2 * col:2 * col + 2] = np.linalg.lstsq(A, f[:, i, force_k], rcond=None)[0]
     return coeffs, r
-
-
-def __getattr__(name: str) -> Any:
-    """``bench_step``, kept here for :mod:`isocull.bench.suite`: it lives in :mod:`isocull.haptics.bench`."""
-    if name == "bench_step":
-        from isocull.haptics.bench import bench_step
-
-        return bench_step
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -12,7 +12,7 @@ extraneous oscillations").
 Here the same phases are scripted for a simulated hand (a spring-damper, §8.5's user) dragging
 the MuJoCo pen (:mod:`isocull.haptics.sim`) under the 1 kHz controller
 (:mod:`isocull.haptics.control`) in :class:`~isocull.haptics.environments.box.StiffBox`, through
-the one closed loop (:class:`~isocull.haptics.loop.Simulation`), and stability is judged by
+the one closed loop (:class:`~isocull.haptics.sim.session.Simulation`), and stability is judged by
 numbers:
 
 * **peak penetration** of the lead into each wall (cm);
@@ -142,7 +142,7 @@ class CornerRun:
 def run_corner(gains: tuple[float, ...] = THESIS_BOX_GAINS, label: str = "thesis", design: PenDesign = PenDesign(),
                **sim_options: Any) -> CornerRun:
     """Run the scripted corner test with one gain set; returns its :class:`CornerRun`."""
-    from isocull.haptics.loop import Simulation
+    from isocull.haptics.sim.session import Simulation
 
     box = StiffBox(gains=gains)
     script, c0, a0 = corner_script(box.lo, design.l8)

@@ -1,7 +1,7 @@
 """Scripted runs of §8.5's virtual environments through the simulated pen (``isocull haptics demo ENV``).
 
 Each environment's demonstration path (:func:`isocull.haptics.environments.demo_script`) drives
-the hand of a :class:`~isocull.haptics.loop.Simulation` — the MuJoCo pen under the 1 kHz
+the hand of a :class:`~isocull.haptics.sim.session.Simulation` — the MuJoCo pen under the 1 kHz
 controller — and the run is summarised by the environment's own state (marks left and erased,
 button clicks, cuts, tissue depth, soil, dumps), traced per tick for a figure, and optionally
 recorded (frames every 20 ms) for the self-contained HTML replay of ``isocull haptics view ENV
@@ -59,7 +59,7 @@ def run_demo(name: str, *, frames: bool = False) -> dict[str, Any]:
     """Run ``name``'s scripted demonstration; returns the record's arrays, the probe traces, a
     summary of the environment's state and (``frames``) the replay frames."""
     from isocull.haptics.environments import demo_script
-    from isocull.haptics.loop import Simulation
+    from isocull.haptics.sim.session import Simulation
 
     script = demo_script(name)
     # a firmer grip on the pen's tilt than the default, so the scripted bucket really tips past

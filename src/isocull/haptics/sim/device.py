@@ -4,7 +4,7 @@
 1 kHz tick; :class:`SimulatedPen` is that interface — ``read`` (encoder angles q1 … q6 in
 :mod:`isocull.haptics.pen`'s order, rad, and the time, s), ``write`` (torques, N·cm),
 ``advance`` (the next tick) and ``period`` (s) — on the MuJoCo model of
-:mod:`isocull.haptics.sim.mjmodel`, with a :class:`~isocull.haptics.sim.hand.Hand` acting on the
+:mod:`isocull.haptics.sim.mjmodel`, with a :class:`~isocull.haptics.hand.Hand` acting on the
 pen. The loop itself is :func:`isocull.haptics.loop.run`.
 
 Units: cm, N, N·cm, s, rad (energies in N·cm) at this interface; SI inside MuJoCo.
@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from isocull.haptics.pen import HOME, PenDesign, tip_jacobian
 from isocull.haptics.sim import mjmodel as mj
-from isocull.haptics.sim.hand import Hand, _crossf, _hand_power, _hand_wrench
+from isocull.haptics.hand import Hand, _crossf, _hand_power, _hand_wrench
 
 __all__ = ["PenState", "SimulatedPen"]
 
