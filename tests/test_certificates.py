@@ -13,7 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
-from isocull.engine.svd import MAX_DIM, extreme_sv, shifted_pd, shifted_pd_both
+from isocull.engine.svd import MAX_DIM, extreme_sv
+
+from isocull.engine.certify import shifted_pd, shifted_pd_both
 from isocull.engine.pair import certify_cull, down32, up32
 from isocull.model.rules import ratio_bound
 
@@ -87,7 +89,7 @@ def test_non_finite_and_degenerate_inputs_are_not_certified():
 def test_rayleigh_lower_bounds_lambda_max(k, cond, seed):
     """The σ_max certificate's bound: ≤ λ_max, and ≥ both the largest diagonal entry and the
     Rayleigh quotient of that column (the second moment ratio can only sharpen it)."""
-    from isocull.engine.svd import rayleigh_lower
+    from isocull.engine.certify import rayleigh_lower
 
     A, lam = _gram(np.random.default_rng(seed), k, cond)
     b = rayleigh_lower(A, k)
@@ -138,7 +140,7 @@ def test_certified_culls_are_culls_of_the_exact_path(seed, m, n, scale, rel, sto
 
 def test_column_norms_cull_before_the_gram_matrix():
     """The pretest: σ_min ≤ min_j ‖ĝ_j‖ and σ_max ≥ max_j ‖ĝ_j‖ (the Gram matrix's diagonal)."""
-    from isocull.engine.svd import gram_diag_into, gram_into
+    from isocull.engine.certify import gram_diag_into, gram_into
 
     rng = np.random.default_rng(5)
     H = np.zeros((MAX_DIM, MAX_DIM))

@@ -13,7 +13,7 @@ from numba.core.typed_passes import PreLowerStripPhis
 
 from isocull._numba import pipeline as _pipeline
 from isocull._numba.pipeline import EnginePipeline
-from isocull.engine.svd import gram_diag_into
+from isocull.engine.certify import gram_diag_into
 
 
 @njit(inline="always")

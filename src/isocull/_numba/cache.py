@@ -45,8 +45,8 @@ def digest(paths: Iterable[str | Path]) -> str:
 
 _ROOT = Path(__file__).resolve().parent.parent
 # the modules whose code is compiled into the engine loops (everything they call)
-ENGINE_MODULES = ("engine/inputs.py", "engine/pair.py", "engine/tasks.py", "engine/svd.py", "model/expressions.py",
-                  "model/orientation.py", "model/rules.py", "_numba/cache.py", "_numba/pipeline.py", "_numba/shape.py",
+ENGINE_MODULES = ("engine/inputs.py", "engine/pair.py", "engine/tasks.py", "engine/svd.py", "engine/certify.py",
+                  "model/expressions.py", "model/orientation.py", "model/rules.py", "_numba/cache.py", "_numba/pipeline.py", "_numba/shape.py",
                   "_numba/intrinsics.py", "_numba/compat.py")
 
 

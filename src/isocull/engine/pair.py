@@ -27,8 +27,9 @@ import numpy as np
 from numba import njit
 
 from isocull._numba import compat
-from isocull.engine.svd import CERT_MARGIN, MAX_DIM, gram_diag_into, gram_into, gram_offdiag_into, rayleigh_lower, \
-    shifted_pd, shifted_pd_both
+from isocull.engine.certify import (CERT_MARGIN, gram_diag_into, gram_into, gram_offdiag_into, rayleigh_lower, shifted_pd,
+                                    shifted_pd_both)
+from isocull.engine.svd import MAX_DIM
 from isocull.model.expressions import run_program
 from isocull.model.orientation import rotation_into
 from isocull.model.rules import INDEX_GII, INDEX_INVCOND, ratio_bound
