@@ -129,6 +129,10 @@ def sweep_chunk(sh, kref, d0, d1, inp, ub, lb, alive, xa, xb, s_hat, inc, base):
     """The design sweep (5.6)/(5.7) of designs [d0, d1) (one task; see :meth:`isocull.engine.driver.Engine.design_sweep`).
 
     Returns (present, culled, evals, n_unreach, n_nonfinite, best_bound, best_index).
+
+    One compiled function on purpose (≈ 95 lines): the loop over designs, the odometer decode, the two
+    poses and the certificate are the sweep's hot path (≈ 200 ns per design on Table 5.5), and every piece
+    is already an inlined helper of :mod:`isocull.engine.pair`; what remains is the loop's own state.
     """
     mk = kernel_at(kref)
     sv_gen = svd_at(kref, sh)

@@ -85,6 +85,11 @@ MIRROR_ACTUATORS = (1, 0, 5, 4, 3, 2)
 
 @njit(cache=True, error_model="numpy")
 def _jacobian(p, x, out):
+    """The Inoue platform's matrix kernel: IK (A.78), the U-joint limit and the Jacobian rows (A.79)–(A.87).
+
+    One compiled function on purpose (82 lines): it is the robot kernel the engine calls through a
+    pointer for every pair, and its legs share the per-design cosines and the platform rotation; split
+    into calls, each would be a call per leg and pair that Numba does not inline across a pointer."""
     l1, l2, l3, l4, l5, l6, l7 = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
     cb, sb, cp, sp = p[12], p[13], p[14], p[15]  # cos, sin of η1 and η2 (parameter_extra: once per design)
     left = p[9]
