@@ -9,6 +9,9 @@ runs studies through these three functions::
 ``backend="local"`` (the default) runs the culling solver in this process; ``backend="ray"`` runs
 the same solver with the design state sharded over Ray actors (:mod:`isocull.search.ray`), with
 the same result bit for bit. The backend is chosen and its options checked in :func:`cull` alone.
+
+The local indices of a batch of matrices (κ, the GII of a sample, :mod:`isocull.engine.indices`) are
+re-exported here too, for comparisons such as Fig 3.3's.
 """
 
 from __future__ import annotations
@@ -16,13 +19,15 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from isocull.engine.indices import condition_number, extreme_singular_values, gii, inverse_condition
 from isocull.errors import StudyError
 from isocull.result import Result
 from isocull.search.culling import Callback, CullingSolver
 from isocull.search.exhaustive import exhaustive as _exhaustive
 from isocull.study import Problem, Study
 
-__all__ = ["BACKENDS", "cull", "exhaustive", "problem_of", "solve"]
+__all__ = ["BACKENDS", "condition_number", "cull", "exhaustive", "extreme_singular_values", "gii", "inverse_condition",
+           "problem_of", "solve"]
 
 #: The backends :func:`cull` runs on.
 BACKENDS = ("local", "ray")

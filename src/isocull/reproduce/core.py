@@ -5,19 +5,13 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field
-from importlib import resources
 from typing import Any
 
 from isocull.api import cull
+from isocull.studies import study_path
 from isocull.study import parse_study
 
 __all__ = ["Reproduction", "optimum_rows", "study_path", "value_of"]
-
-
-def study_path(name: str) -> str:
-    """Path of a study shipped with the package (``isocull/studies/NAME.toml``)."""
-    p = resources.files("isocull") / "studies" / f"{name}.toml"
-    return str(p)
 
 
 @dataclass

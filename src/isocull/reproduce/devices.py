@@ -18,7 +18,6 @@ notes say what they leave out).
 
 from __future__ import annotations
 
-import copy
 import itertools
 import math
 import time

@@ -8,8 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from isocull.api import cull, exhaustive, problem_of
-from isocull.engine.indices import condition_number, extreme_singular_values, gii, inverse_condition
+from isocull.api import condition_number, cull, exhaustive, extreme_singular_values, gii, inverse_condition, problem_of
 from isocull.robots import PlanarElbow
 from isocull.study import load_study
 
