@@ -243,7 +243,7 @@ def test_cli_bad_input_names_the_option(tmp_path, capsys, monkeypatch):
 
 def test_cli_live_falls_back_to_the_kinematic_stand_in(monkeypatch, capsys):
     seen = {}
-    monkeypatch.setitem(sys.modules, "isocull.haptics.loop", None)
+    monkeypatch.setitem(sys.modules, "isocull.haptics.sim.session", None)
     monkeypatch.setattr(viewer, "serve", lambda sim, port, open_browser: seen.update(sim=sim, port=port, ob=open_browser))
     assert main_view(_args(port=0)) == 0
     assert isinstance(seen["sim"], KinematicSimulation) and seen["ob"] is False and seen["port"] == 0
