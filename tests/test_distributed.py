@@ -113,9 +113,9 @@ def test_messages_per_round_are_small_and_do_not_grow_with_N(problems, pool):
 
     s = RaySolver(problems["table-4.1-row1"], workers=4, pool=pool)
     s.run()
-    for row in s.stats["loops"]:
+    for row in s.executor.stats["loops"]:
         assert (row["bytes_sent"] + row["bytes_received"]) / (row["rounds"] * 4) < 1000, row
-    assert s.stats["startup_s"] >= 0 and all(a["threads"] >= 1 for a in s.stats["actors"])
+    assert s.executor.stats["startup_s"] >= 0 and all(a["threads"] >= 1 for a in s.executor.stats["actors"])
 
 
 @needs_ray
@@ -131,32 +131,32 @@ def test_killed_actor_restarts_from_its_shard_checkpoint(problems, pool, tmp_pat
 
     def kill_between_loops(ev):
         if ev.phase == "workspace" and ev.loop == 1:
-            ray.kill(s.actors[1])  # the next call, the sweep of loop 1, finds it dead
+            ray.kill(s.executor.actors[1])  # the next call, the sweep of loop 1, finds it dead
 
     def kill_during_sweep(method, _round):
         if method == "sweep":
             sweeps.append(1)
             if len(sweeps) == 3:
-                ray.kill(s.actors[0])  # its sweep call is sent and not yet collected
+                ray.kill(s.executor.actors[0])  # its sweep call is sent and not yet collected
 
-    s.callback, s.fault_hook = kill_between_loops, kill_during_sweep
+    s.callback, s.executor.fault_hook = kill_between_loops, kill_during_sweep
     res = s.run()
-    assert s.restarts == 2
+    assert s.executor.restarts == 2
     assert res.to_dict(timings=False) == ref.to_dict(timings=False)
 
 
 def _stalling(method: str, loop: int | None = None) -> type:
     """A shard actor class whose ``method`` (sweep or restore: their last argument is the loop) does its work,
     then hangs, at ``loop`` or every time; made here, so Ray ships the class itself to the workers."""
-    from isocull.search.ray import _Shard
+    from isocull.search.shard import Shard
 
     def stall(self, *args):
-        out = getattr(_Shard, method)(self, *args)
+        out = getattr(Shard, method)(self, *args)
         if loop is None or args[-1] == loop:
             time.sleep(3600)  # until the driver kills the actor
         return out
 
-    return type("StallingShard", (_Shard,), {method: stall})
+    return type("StallingShard", (Shard,), {method: stall})
 
 
 @needs_ray
@@ -174,7 +174,7 @@ def test_stalled_actor_restarts_from_its_shard_checkpoint(problems, pool, tmp_pa
     s = RaySolver(problem, workers=2, pool=actors, checkpoint=tmp_path / "ck", call_timeout=3.0)
     res = s.run()
     assert res.to_dict(timings=False) == ref.to_dict(timings=False)
-    assert s.restarts >= 1 and s.stats["stalls"] >= 1 and actors[1] is not stalling  # the pool list, repaired
+    assert s.executor.restarts >= 1 and s.executor.stats["stalls"] >= 1 and actors[1] is not stalling  # the pool list, repaired
 
 
 @needs_ray
@@ -188,7 +188,7 @@ def test_actor_that_always_stalls_ends_in_a_clear_error(restarted, problems, poo
     problem = problems["gii-nonsmooth-unreachable"]
     s = RaySolver(problem, workers=2, pool=[pool[0], _start_actors(1, 0.5, _stalling("sweep"))[0]],
                   call_timeout=2.0, max_restarts=1)
-    s.shard_class = _stalling(restarted)
+    s.executor.shard_class = _stalling(restarted)
     t0 = time.perf_counter()
     step = "sweep" if restarted == "sweep" else r"restart \(setup, restore\)"
     message = (rf"the sweep call of shard 1 \(designs \[\d+, \d+\)\) failed 2 times \(max_restarts = 1 restarts of its "
@@ -196,7 +196,7 @@ def test_actor_that_always_stalls_ends_in_a_clear_error(restarted, problems, poo
     with pytest.raises(IsocullError, match=message):
         s.run()
     assert time.perf_counter() - t0 < 120  # two 2 s timeouts and one restart (a process start, a setup)
-    assert s.restarts == 1 and s.stats["stalls"] == 2
+    assert s.executor.restarts == 1 and s.executor.stats["stalls"] == 2
 
 
 def test_timeouts_are_validated():

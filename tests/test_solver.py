@@ -102,7 +102,7 @@ def test_state_is_at_most_nine_bytes_per_design():
     """σ_min/σ_max bounds in float32 plus one alive byte."""
     solver = CullingSolver(Problem.from_study(_study()))
     assert solver.state_bytes_per_design == 9.0
-    assert solver.ub.dtype == np.float32
+    assert solver.executor.ub.dtype == np.float32
 
 
 def test_on_boundary_names_the_axes_whose_edge_holds_the_optimum(capsys):

@@ -6,9 +6,10 @@ runs studies through these three functions::
     import isocull
     res = isocull.cull(isocull.load_study("examples/elbow-actuators.toml"))
 
-``backend="local"`` (the default) runs the culling solver in this process; ``backend="ray"`` runs
-the same solver with the design state sharded over Ray actors (:mod:`isocull.search.ray`), with
-the same result bit for bit. The backend is chosen and its options checked in :func:`cull` alone.
+``backend="local"`` (the default) runs the culling solver with the design state in this process;
+``backend="ray"`` runs the same solver with the design state sharded over Ray actors
+(:mod:`isocull.search.ray`), with the same result bit for bit. The backend's options are checked in
+:func:`cull`, and its executor made by :func:`isocull.search.executor_for`.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from typing import Any
 
 from isocull.errors import StudyError
 from isocull.result import Result
+from isocull.search import executor_for
 from isocull.search.culling import Callback, CullingSolver
 from isocull.search.exhaustive import exhaustive as _exhaustive
 from isocull.study import Problem, Study
@@ -65,12 +67,9 @@ def cull(study: Study | Problem, *, callback: Callback | None = None, checkpoint
     """
     _check_backend(backend, address, workers)
     problem = problem_of(study)
-    if backend == "ray":
-        from isocull.search.ray import RaySolver
-
-        return RaySolver(problem, workers=workers, address=address, checkpoint=checkpoint, callback=callback).run()
-    return CullingSolver(problem, checkpoint=checkpoint, checkpoint_interval=checkpoint_interval,
-                         callback=callback).run()
+    executor = executor_for(backend, problem, checkpoint=checkpoint, checkpoint_interval=checkpoint_interval,
+                            address=address, workers=workers)
+    return CullingSolver(problem, executor, callback=callback).run()
 
 
 def exhaustive(study: Study | Problem, *, callback: Callback | None = None, values_out: Any = None) -> Result:

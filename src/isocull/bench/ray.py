@@ -2,7 +2,7 @@
 
 K actors on this machine, each running ``threads`` Numba threads, stand for K machines of
 ``threads`` cores. Every run must return the local engine's result. From the runs' per-round
-figures (:attr:`RaySolver.stats`) the model
+figures (:attr:`RayExecutor.stats <isocull.search.ray.RayExecutor.stats>`) the model
 
     T(K) = T_s + β · T_p / K + R · (t_0 + t_1 · K)
 
@@ -83,7 +83,7 @@ def bench_ray(study: str = "rr-mass-fine", workers: tuple[int, ...] = (1, 2), th
                 if res.to_dict(timings=False) != ref:
                     raise AssertionError(f"the ray backend with {K} actors differs from the local engine")
                 if best is None or res.wall_s < best[0].wall_s:
-                    best = (res, s.stats)
+                    best = (res, s.executor.stats)
             res, st = best
             loops = st["loops"]
             tot = {k: sum(r[k] for r in loops) for k in STATS}

@@ -1,45 +1,46 @@
-"""The culling algorithm (thesis §5.2) on a Ray cluster: design shards on actors, one driver.
+"""The culling algorithm (thesis §5.2) on a Ray cluster: the designs' state in shards on actors.
 
-The design index space [0, N) is split into K contiguous shards (:func:`shard_layout`), each
-held by one Ray actor with that shard's culling state: the σ_min upper bounds, σ_max lower
-bounds and alive flags that :class:`~isocull.search.culling.CullingSolver` keeps, restricted to the
-shard. The driver, :class:`RaySolver`, is a :class:`~isocull.search.culling.CullingSolver` whose three
-steps send work to the actors; the state transitions between them (p₀ (5.3), the incumbent
-update (5.5)/(5.17), p_{i+1} (5.8)/(5.20), the stop test (5.10)/(5.22)) and the
-:class:`~isocull.result.Result` are the local solver's own methods. Per loop i:
+:class:`RayExecutor` is the :class:`~isocull.search.executor.Executor` of the ray backend. The
+design index space [0, N) is split into K contiguous shards (:func:`shard_layout`), each held by
+one Ray actor (:class:`~isocull.search.shard.Shard`) with that shard's culling state: the σ_min
+upper bounds, σ_max lower bounds and alive flags of the local executor, restricted to the shard.
+The loop itself — p₀ (5.3), the incumbent update (5.5)/(5.17), p_{i+1} (5.8)/(5.20), the stop
+test (5.10)/(5.22), the :class:`~isocull.result.Result` — is :class:`~isocull.search.culling.CullingSolver`'s,
+the same as for a local run; :class:`RaySolver` is that solver on this executor. Each step is one
+round of calls to the actors (per loop i):
 
 1. the workspace search of p_i, (5.4)/(5.16): each block of the search order (the unit of
    §5.5's truncated search) is split into pose ranges, one per actor, all continuing from the
-   extremes so far; the driver combines the extremes (minima of total orders, so exactly) and
+   extremes so far; the executor combines the extremes (minima of total orders, so exactly) and
    applies the truncation test after each block as the compiled search does;
-2. the design sweep, (5.6)–(5.8), (5.11), (5.18)–(5.20): the driver broadcasts x̲_i, x̃_i, ŝ,
+2. the design sweep, (5.6)–(5.8), (5.11), (5.18)–(5.20): the executor broadcasts x̲_i, x̃_i, ŝ,
    p̂ and the designs step 1 removed; each actor sweeps its shard with the compiled kernel and
-   returns its culls, evaluations and best surviving bound; the driver picks p_{i+1} (largest
-   bound, ties to the smallest design index).
+   returns its culls, evaluations and best surviving bound; the executor combines them (largest
+   bound, ties to the smallest design index) for the solver's choice of p_{i+1}.
 
 So a run returns the local engine's result bit for bit, evaluation counts and per-loop rows
 included, for any number of actors. Messages are a few hundred bytes per actor and round,
 independent of N and M.
 
-Faults: after its sweep each actor writes its shard (``shard-A-B-loopC.npz``); the driver then
-commits ``driver.json`` (the :class:`~isocull.search.culling.SolverState`, the layout and C). A dead actor,
-or a stalled one (a call without its result ``call_timeout`` seconds after it was sent, 600 s by
-default; a ``setup`` gets ``setup_grace`` = 300 s more for the process start, the scheduling and
-a cold Numba compile), is killed, started again from its shard of the last commit and its call
-repeated (every call is deterministic given that state: a sweep stalled after it changed its
-shard is repeated on the committed shard, the removals resent); after ``max_restarts`` restarts
-of one call the run stops with an :class:`~isocull.errors.IsocullError` naming the call, the
-shard and the timeout. A driver started on a directory holding a commit resumes from it, with any
-number of workers. On a multi-node cluster the directory must be shared.
+Faults: after its sweep each actor writes its shard (``shard-A-B-loopC.npz``); the executor then
+commits ``driver.json`` (the :class:`~isocull.search.state.SolverState`, the layout and C), once per
+loop, and again when the run stops or ends. A dead actor, or a stalled one (a call without its result
+``call_timeout`` seconds after it was sent, 600 s by default; a ``setup`` gets ``setup_grace`` =
+300 s more for the process start, the scheduling and a cold Numba compile), is killed, started again
+from its shard of the last loop and its call repeated (every call is deterministic given that state:
+a sweep stalled after it changed its shard is repeated on the saved shard, the removals resent);
+after ``max_restarts`` restarts of one call the run stops with an :class:`~isocull.errors.IsocullError`
+naming the call, the shard and the timeout. A driver started on a directory holding a commit
+resumes from it, with any number of workers. On a multi-node cluster the directory must be shared.
 """
 
 from __future__ import annotations
 
 import bisect
 import json
+import math
 import os
 import pickle
-import re
 import shutil
 import tempfile
 import time
@@ -47,26 +48,24 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from isocull.engine import Engine
-from isocull.model.rules import WS_START, early_value, merge_extremes, worse
-from isocull.search.culling import Callback, CullingSolver, SolverState, compile_time
 from isocull.errors import CheckpointError, IsocullError, StudyError
-from isocull.result import Result
+from isocull.model.rules import WS_START, early_value, merge_extremes, worse
 from isocull.robots import known_robots
-from isocull.study import Problem, Study
+from isocull.search.culling import Callback, CullingSolver
+from isocull.search.shard import SHARD_NAME, Shard, shard_file
+from isocull.search.state import SolverState, better
+from isocull.study import Problem
 
-__all__ = ["RaySolver", "STATS", "actor_pool", "shard_layout"]
+__all__ = ["RayExecutor", "RaySolver", "STATS", "actor_pool", "shard_layout"]
 
 STATE_FILE = "driver.json"
 FORMAT = 1
 #: Default seconds an actor call may take from being sent to its result before the actor counts as
-#: stalled (:class:`RaySolver` ``call_timeout``): an order of magnitude above a large study's sweep round.
+#: stalled (:class:`RayExecutor` ``call_timeout``): an order of magnitude above a large study's sweep round.
 CALL_TIMEOUT = 600.0
 #: Default extra seconds of a ``setup`` call (``setup_grace``): process start, scheduling, a cold compile.
 SETUP_GRACE = 300.0
-#: Per-loop figures of :attr:`RaySolver.stats` (seconds: wall of the rounds, slowest actor per round
+#: Per-loop figures of :attr:`RayExecutor.stats` (seconds: wall of the rounds, slowest actor per round
 #: summed, mean actor per round summed, all actors' compute, all actors' checkpoint writes).
 STATS = ("rounds", "bytes_sent", "bytes_received", "round_s", "critical_s", "balanced_s", "compute_s", "checkpoint_s")
 
@@ -111,112 +110,15 @@ def actor_pool(workers: int, cpus: float | None = None) -> list[Any]:
 
 
 def _start_actors(workers: int, cpus: float | None, cls: type | None = None) -> list[Any]:
-    """``workers`` actors of class ``cls`` (default :class:`_Shard`; a test's subclass), as :func:`actor_pool`."""
-    remote = _ray().remote(_Shard if cls is None else cls).options(
+    """``workers`` actors of class ``cls`` (default :class:`~isocull.search.shard.Shard`; a test's subclass), as
+    :func:`actor_pool`."""
+    remote = _ray().remote(Shard if cls is None else cls).options(
         num_cpus=_cpu_share(workers) if cpus is None else cpus, max_restarts=0, scheduling_strategy="SPREAD")
     return [remote.remote() for _ in range(workers)]
 
 
-def _shard_file(directory: Path, a: int, b: int, tag: int) -> Path:
-    return directory / f"shard-{a}-{b}-loop{tag}.npz"
-
-
-_SHARD_NAME = re.compile(r"^shard-(\d+)-(\d+)-loop(\d+)\.npz$")
-
-
-class _Shard:
-    """One actor: designs [a, b) and their culling state, the local solver's arrays restricted.
-
-    :meth:`setup` points it at a problem and a shard (an actor of a pool serves run after run).
-    Every method returns (payload, compute seconds, checkpoint seconds).
-    """
-
-    def setup(self, study: Study, robot: type | None, a: int, b: int, directory: str, threads: int) -> tuple:
-        import numba
-        import ray
-
-        from isocull.robots import register
-
-        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
-        if robot is not None and robot.name not in known_robots():
-            register(robot)  # a robot registered in the driver's process only
-        self.p = Problem.from_study(study)
-        self.engine = Engine(self.p)
-        compile_s = compile_time(self.engine)
-        self.a, self.b, self.dir = a, b, Path(directory)
-        self.ub = np.full(b - a, np.inf, dtype=np.float32)
-        self.lb = np.zeros(b - a if self.p.is_gii else 1, dtype=np.float32)
-        self.alive = np.zeros(b - a, dtype=np.uint8)
-        ctx = ray.get_runtime_context()
-        return {"pid": os.getpid(), "node": ctx.get_node_id(), "cpus": ctx.get_assigned_resources().get("CPU", 0.0),
-                "threads": numba.get_num_threads(), "compile_s": compile_s}, 0.0, 0.0
-
-    def init(self) -> tuple[tuple[int, int], float, float]:
-        """P₀ of the shard: the designs meeting the constraints (5.3); then its loop-0 checkpoint."""
-        t0 = time.perf_counter()
-        if self.p.design.constraints:
-            cnt, first = self.engine.init_alive(self.a, self.b, self.alive, self.a)
-        else:
-            self.alive[:] = 1
-            cnt, first = self.b - self.a, self.a
-        return (int(cnt), int(first)), time.perf_counter() - t0, self._save(0)
-
-    def is_alive(self, d: int) -> tuple[bool, float, float]:
-        return bool(self.alive[d - self.a]), 0.0, 0.0
-
-    def search(self, d: int, first: int, last: int, block: int, extremes: tuple) -> tuple[tuple, float, float]:
-        """Search positions [first, last) of design d's workspace (part of (5.4)/(5.16))."""
-        t0 = time.perf_counter()
-        lo, ilo, far, hi, ihi, ev, nu, nn, _ = self.engine.ws_range(d, first, last, block, extremes=extremes)
-        part = (float(lo), int(ilo), float(far), float(hi), int(ihi), int(ev), int(nu), int(nn))
-        return part, time.perf_counter() - t0, 0.0
-
-    def sweep(self, kills: list[int], xa: int, xb: int, s_hat: float, inc: int, tag: int) -> tuple[tuple, float, float]:
-        """Remove ``kills`` (5.5)/(5.17), sweep the shard at x̲_i, x̃_i ((5.6)–(5.8), (5.18)–(5.20)), checkpoint."""
-        t0 = time.perf_counter()
-        for d in kills:
-            self.alive[d - self.a] = 0
-        _present, cul, ev, best, bidx, nu, nn = self.engine.design_sweep(
-            self.a, self.b, self.ub, self.lb, self.alive, xa, xb, s_hat, inc, self.a)
-        part = (int(cul), int(ev), float(best), int(bidx), int(nu), int(nn))
-        return part, time.perf_counter() - t0, self._save(tag)
-
-    def _save(self, tag: int) -> float:
-        t0 = time.perf_counter()
-        f = _shard_file(self.dir, self.a, self.b, tag)
-        tmp = f.with_name(f.name + ".tmp.npz")
-        meta = json.dumps({"fingerprint": self.p.study.fingerprint(), "range": [self.a, self.b], "tag": tag})
-        np.savez(tmp, ub=self.ub, lb=self.lb, alive=self.alive, meta=np.array(meta))
-        os.replace(tmp, f)
-        _shard_file(self.dir, self.a, self.b, tag - 2).unlink(missing_ok=True)  # the driver has committed tag − 1
-        return time.perf_counter() - t0
-
-    def restore(self, layout: list[tuple[int, int]], tag: int) -> tuple[None, float, float]:
-        """Load the shard's state after loop ``tag`` from the shard files of ``layout`` (any layout)."""
-        t0 = time.perf_counter()
-        for a, b in layout:
-            lo, hi = max(a, self.a), min(b, self.b)
-            if lo >= hi:
-                continue
-            f = _shard_file(self.dir, a, b, tag)
-            try:
-                with np.load(f, allow_pickle=False) as z:
-                    meta = json.loads(str(z["meta"]))
-                    ub, lb, alive = z["ub"], z["lb"], z["alive"]
-            except Exception as exc:  # noqa: BLE001 - a missing or unreadable file is one user error
-                raise CheckpointError(f"checkpoint {f}: cannot be read ({exc}); on a cluster the checkpoint "
-                                      "directory must be shared by every node") from None
-            if meta.get("fingerprint") != self.p.study.fingerprint() or meta.get("range") != [a, b]:
-                raise CheckpointError(f"checkpoint {f} belongs to another study or shard")
-            self.ub[lo - self.a:hi - self.a] = ub[lo - a:hi - a]
-            self.alive[lo - self.a:hi - self.a] = alive[lo - a:hi - a]
-            if self.p.is_gii:
-                self.lb[lo - self.a:hi - self.a] = lb[lo - a:hi - a]
-        return None, time.perf_counter() - t0, 0.0
-
-
-class RaySolver(CullingSolver):
-    """The culling solver with its design state in K Ray actors (see the module docstring).
+class RayExecutor:
+    """The designs' culling state in K Ray actors (module docstring); an :class:`~isocull.search.executor.Executor`.
 
     Args:
         problem: from :meth:`Problem.from_study`.
@@ -224,9 +126,7 @@ class RaySolver(CullingSolver):
         address: the cluster: None (this process's Ray, started on this machine if not running),
             ``"auto"`` or ``"HOST:PORT"``.
         checkpoint: directory for the shard files and ``driver.json``; a run resumes from the
-            commit it holds. Default: a temporary directory, removed at the end.
-        callback: as for :class:`CullingSolver`, called after the initialization, after each
-            workspace search and after each committed loop.
+            commit it holds. Default: a temporary directory, removed at the end of the run.
         threads: Numba threads per actor (default: the cluster's CPUs / K, at least 1).
         max_restarts: how often one call may find its actor dead or stalled and start it again;
             then the run raises :class:`~isocull.errors.IsocullError`.
@@ -256,30 +156,30 @@ class RaySolver(CullingSolver):
             stands in a subclass of the shard actor that stalls.
     """
 
-    shard_class: type = _Shard
+    shard_class: type = Shard
 
     def __init__(self, problem: Problem, *, workers: int | None = None, address: str | None = None,
-                 checkpoint: str | Path | None = None, callback: Callback | None = None,
-                 threads: int | None = None, max_restarts: int = 3, pool: list[Any] | None = None,
-                 call_timeout: float | None = CALL_TIMEOUT, setup_grace: float = SETUP_GRACE):
+                 checkpoint: str | Path | None = None, threads: int | None = None, max_restarts: int = 3,
+                 pool: list[Any] | None = None, call_timeout: float | None = CALL_TIMEOUT,
+                 setup_grace: float = SETUP_GRACE):
         if call_timeout is not None and not call_timeout > 0:
             raise StudyError("call_timeout", call_timeout, "must be a positive number of seconds, or None")
         if not setup_grace >= 0:
             raise StudyError("setup_grace", setup_grace, "must be a number of seconds ≥ 0")
-        self.p, self.N, self.callback, self.st = problem, problem.design.size, callback, SolverState()
+        self.p, self.N = problem, problem.design.size
         self.workers, self.threads, self.max_restarts, self.pool = workers, threads, max_restarts, pool
         self.call_timeout, self.setup_grace = call_timeout, setup_grace
         self._ray = _ray()
         self._own_dir = checkpoint is None
-        self.checkpoint = Path(tempfile.mkdtemp(prefix="isocull-ray-") if checkpoint is None else checkpoint)
-        if self.checkpoint.exists() and not self.checkpoint.is_dir():
-            raise CheckpointError(f"checkpoint {self.checkpoint}: the ray backend checkpoints into a directory; "
+        self.directory = Path(tempfile.mkdtemp(prefix="isocull-ray-") if checkpoint is None else checkpoint)
+        if self.directory.exists() and not self.directory.is_dir():
+            raise CheckpointError(f"checkpoint {self.directory}: the ray backend checkpoints into a directory; "
                                   "this is a file")
-        self.checkpoint.mkdir(parents=True, exist_ok=True)
+        self.directory.mkdir(parents=True, exist_ok=True)
         self.actors: list[Any] = []
         self.layout: list[tuple[int, int]] = []
         self._base: tuple[list[tuple[int, int]], int] | None = None  # (layout, loop) the actors' state derives from
-        self._kills: list[int] = []
+        self._committed: tuple[list[tuple[int, int]], int] | None = None  # the base of driver.json
         self.restarts = 0
         self.fault_hook: Callable[[str, int], None] | None = None
         self.stats: dict[str, Any] = {"startup_s": 0.0, "rounds": 0, "stalls": 0, "loops": []}
@@ -287,17 +187,22 @@ class RaySolver(CullingSolver):
         self._started_ray = not self._ray.is_initialized()
         if self._started_ray:
             self._ray.init(**({"include_dashboard": False} if address is None else {"address": address}))
-        self._load()
 
     @property
     def state_bytes_per_design(self) -> float:
-        return 9.0 if self.p.is_gii else 5.0  # float32 bounds (one for minimax) and an alive byte, on the actors
+        """9 bytes per design for the GII, 5 for minimax (float32 bounds and an alive byte), on the actors."""
+        return 9.0 if self.p.is_gii else 5.0
 
     # -- checkpoints: shard files written by the actors, driver.json committed here ------------
-    def _load(self) -> None:
-        f = self.checkpoint / STATE_FILE
+    def load(self) -> SolverState | None:
+        """The state of ``driver.json`` in the directory (the actors restore their shards in :meth:`start`).
+
+        Raises:
+            CheckpointError: it cannot be read, or belongs to another study or isocull version.
+        """
+        f = self.directory / STATE_FILE
         if not f.exists():
-            return
+            return None
         try:
             d = json.loads(f.read_text())
         except (OSError, ValueError) as exc:
@@ -305,35 +210,41 @@ class RaySolver(CullingSolver):
         if d.get("format") != FORMAT or d.get("fingerprint") != self.p.study.fingerprint() or d.get("N") != self.N:
             raise CheckpointError(f"checkpoint {f} belongs to another study (fingerprint {d.get('fingerprint')}, this "
                                   f"study {self.p.study.fingerprint()}) or isocull version; remove it or pick another")
-        self.st = SolverState.from_json(d["state"], str(f))
-        self._base = ([tuple(r) for r in d["layout"]], int(d["tag"]))
+        state = SolverState.from_json(d["state"], str(f))
+        self._base = self._committed = ([tuple(r) for r in d["layout"]], int(d["tag"]))
+        return state
 
-    def _commit(self) -> None:
-        """Write driver.json for the state the actors' files of ``self._base`` belong to."""
+    def checkpoint(self, state: SolverState, force: bool = False) -> None:
+        """Commit ``state`` once the actors have written a new generation of shard files (once per loop: after
+        the initialization and after each sweep), or with ``force``; a new generation closes a row of
+        ``stats["loops"]``."""
+        new = self._base != self._committed
+        if self._base is None or not (new or force):
+            return  # no shard files yet, or driver.json already describes them
+        self._commit(state)
+        if new:
+            tag = self._base[1]
+            self._close_stats("init" if tag == 0 else tag - 1)
+
+    def _commit(self, state: SolverState) -> None:
+        """Write driver.json: ``state`` and the shard files of ``self._base`` it goes with; remove older files."""
         layout, tag = self._base
         d = {"format": FORMAT, "fingerprint": self.p.study.fingerprint(), "N": self.N,
-             "layout": [list(r) for r in layout], "tag": tag, "state": self.st.to_json()}
-        f = self.checkpoint / STATE_FILE
+             "layout": [list(r) for r in layout], "tag": tag, "state": state.to_json()}
+        f = self.directory / STATE_FILE
         tmp = f.with_name(f.name + ".tmp")
         tmp.write_text(json.dumps(d))
         os.replace(tmp, f)
-        keep = {_shard_file(self.checkpoint, a, b, t).name for a, b in layout for t in (tag, tag + 1)}
-        for old in self.checkpoint.glob("shard-*.npz"):  # older loops, and an earlier layout's files
-            m = _SHARD_NAME.match(old.name)
+        self._committed = self._base
+        keep = {shard_file(self.directory, a, b, t).name for a, b in layout for t in (tag, tag + 1)}
+        for old in self.directory.glob("shard-*.npz"):  # older loops, and an earlier layout's files
+            m = SHARD_NAME.match(old.name)
             if m and old.name not in keep and int(m[3]) <= tag:
                 old.unlink(missing_ok=True)
 
-    def _save(self) -> None:
-        """Nothing to do: the last commit is on disk, and a resumed run repeats the loop in progress."""
-
-    def _maybe_save(self, force: bool = False) -> None:
-        """Commits happen once per loop (:meth:`_design_sweep`)."""
-
     # -- actors ------------------------------------------------------------------------------
-    def _compile(self) -> float:
-        """Set the actors up (started, or taken from the pool) and restore a commit; the slowest compile."""
-        if self.st.phase == "done":
-            return 0.0
+    def start(self) -> float:
+        """Set the actors up (started, or taken from the pool) and restore the commit loaded; the slowest compile."""
         t0, ray = time.perf_counter(), self._ray
         K = self.workers or (len(self.pool) if self.pool else sum(1 for n in ray.nodes() if n.get("Alive")))
         if self.pool is not None and K > len(self.pool):
@@ -352,7 +263,7 @@ class RaySolver(CullingSolver):
         return max(i["compile_s"] for i in infos)
 
     def _setup_args(self, k: int) -> tuple:
-        return self.p.study, self._robot, *self.layout[k], str(self.checkpoint), self._threads
+        return self.p.study, self._robot, *self.layout[k], str(self.directory), self._threads
 
     def _timeout(self, method: str) -> float | None:
         """The seconds a call of ``method`` may take (see the class docstring); None: no limit."""
@@ -450,43 +361,30 @@ class RaySolver(CullingSolver):
             self._ray.kill(a)
         self.actors = []
         if self._own_dir:
-            shutil.rmtree(self.checkpoint, ignore_errors=True)
+            shutil.rmtree(self.directory, ignore_errors=True)
         if self._started_ray:
             self._ray.shutdown()
             self._started_ray = False
 
-    def run(self) -> Result:
-        """Run (or resume) to the end, or until the callback asks to stop; the actors stop with it."""
-        try:
-            return super().run()
-        finally:
-            self.close()
-
-    # -- the three steps of §5.2 on the shards ------------------------------------------------
-    def _initial_candidate(self) -> None:
-        """P₀ shard by shard (5.3), then p₀ (:meth:`CullingSolver._choose_first`); commit loop 0."""
-        st = self.st
-        for cnt, first in self._round("init", [(k, ()) for k in range(len(self.layout))]):
-            st.feasible += cnt
-            if st.first_feasible < 0 and first >= 0:  # shards in index order: the first is the smallest
-                st.first_feasible = first
-        st.init_pos = self.N
+    # -- the steps of §5.2 on the shards: one round each ---------------------------------------
+    def init(self, start: int) -> tuple[int, int, int]:
+        """P₀ (5.3) shard by shard, in one round from ``start`` = 0 to N; the shards write their loop-0 files."""
+        assert start == 0, "the ray executor's initialization is one round over every shard"
+        count, first = 0, -1
+        for cnt, f in self._round("init", [(k, ()) for k in range(len(self.layout))]):
+            count += cnt
+            if first < 0 and f >= 0:  # shards in index order: the first is the smallest
+                first = f
         self._base = (self.layout, 0)
-        self._progress("init", self.N, self.N)
-        self._choose_first(lambda d: self._round("is_alive", [(self._shard_of(d), (d,))])[0])
-        self._commit()
-        self._close_stats("init")
+        return self.N, count, first
 
-    def _workspace_search(self) -> None:
-        """(5.4)/(5.16) split by pose ranges (:meth:`_search`), then (5.5)/(5.17) on the driver."""
-        p, st = self.p, self.st
-        inc = st.incumbent
-        ws = self._search(st.candidate, inc.value, inc.index, p.study.search.truncate, p.study.search.block)
-        self._kills = self._searched(*ws)
-        self._progress("workspace", st.loop, st.loop)
+    def is_alive(self, d: int) -> bool:
+        """Whether design d is in P_i, asked of its shard."""
+        return self._round("is_alive", [(self._shard_of(d), (d,))])[0]
 
-    def _search(self, d: int, s_hat: float, inc: int, early: bool, block: int) -> tuple:
-        """Design d's workspace search, as :meth:`Kernels.ws_search` returns it (same evaluations).
+    def search(self, d: int, s_hat: float, inc: int, early: bool, block: int) -> tuple:
+        """Design d's workspace search (5.4)/(5.16), as :meth:`isocull.engine.Engine.ws_search` returns it (same
+        evaluations).
 
         Each block of ``block`` search positions is split over the actors; after it, the search
         stops if the bound so far proves d no better than ŝ (§5.5). Before the first incumbent
@@ -511,19 +409,37 @@ class RaySolver(CullingSolver):
                     return lo, ilo, hi, ihi, ev, nu, nn, False
         return lo, ilo, hi, ihi, ev, nu, nn, True
 
-    def _design_sweep(self) -> None:
-        """(5.6)–(5.8)/(5.18)–(5.20) shard by shard; p_{i+1} or (5.10)/(5.22); commit the loop."""
-        st = self.st
-        inc, tag = st.incumbent, st.loop + 1
-        kills: list[list[int]] = [[] for _ in self.layout]
-        for d in self._kills:
-            kills[self._shard_of(d)].append(d)
-        calls = [(k, (kills[k], st.x_a, st.x_b, inc.value, inc.index, tag)) for k in range(len(self.layout))]
-        for part in self._round("sweep", calls):
-            self._swept(*part)
-        st.sweep.pos = self.N
-        self._base, self._kills = (self.layout, tag), []
-        self._close_loop()
-        self._commit()
-        self._close_stats(st.loop - 1)
-        self._progress("sweep", self.N, self.N)
+    def sweep(self, kills: list[int], xa: int, xb: int, s_hat: float, inc: int, start: int) -> tuple:
+        """(5.6)–(5.8)/(5.18)–(5.20) in one round from ``start`` = 0 to N: each shard removes its designs of
+        ``kills`` and sweeps itself, then writes its files of the next loop; the parts combined."""
+        assert start == 0, "the ray executor's sweep is one round over every shard"
+        tag = self._base[1] + 1
+        per: list[list[int]] = [[] for _ in self.layout]
+        for d in kills:
+            per[self._shard_of(d)].append(d)
+        culled = evaluations = nu = nn = 0
+        best, best_index = -math.inf, -1
+        for cul, ev, b, bidx, u, n in self._round("sweep", [(k, (per[k], xa, xb, s_hat, inc, tag))
+                                                             for k in range(len(self.layout))]):
+            culled, evaluations, nu, nn = culled + cul, evaluations + ev, nu + u, nn + n
+            if better(b, bidx, best, best_index):
+                best, best_index = b, bidx
+        self._base = (self.layout, tag)
+        return self.N, culled, evaluations, best, best_index, nu, nn
+
+
+class RaySolver(CullingSolver):
+    """The culling solver on a :class:`RayExecutor`: ``RaySolver(problem, **options)`` is
+    ``CullingSolver(problem, RayExecutor(problem, **options), callback=callback)``.
+
+    Args:
+        problem: from :meth:`Problem.from_study`.
+        callback: as for :class:`~isocull.search.culling.CullingSolver`, called after the initialization,
+            after each workspace search and after each loop (once its commit is written).
+        **options: the :class:`RayExecutor`'s (``workers``, ``address``, ``checkpoint``, ``threads``,
+            ``max_restarts``, ``pool``, ``call_timeout``, ``setup_grace``); the executor, with its
+            ``actors``, ``stats``, ``restarts``, ``fault_hook`` and ``shard_class``, is :attr:`executor`.
+    """
+
+    def __init__(self, problem: Problem, *, callback: Callback | None = None, **options: Any):
+        super().__init__(problem, RayExecutor(problem, **options), callback=callback)
