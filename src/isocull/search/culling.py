@@ -143,12 +143,14 @@ class CullingSolver:
         """The executor's bytes of culling state per design (9 for the GII, 5 for minimax)."""
         return self.executor.state_bytes_per_design
 
-    def _progress(self, phase: str, done: int, total: int) -> None:
-        """Checkpoint if due and report; raise :class:`_Stopped` if the callback asks to stop."""
+    def _progress(self, phase: str, done: int, total: int, loop: int | None = None) -> None:
+        """Checkpoint if due and report (on ``loop``, default the current one); raise :class:`_Stopped` if the
+        callback asks to stop."""
         self.executor.checkpoint(self.st)
         if self.callback is not None:
             st = self.st
-            if self.callback(Progress(phase, st.loop, done, total, st.incumbent.value, st.feasible)):
+            if self.callback(Progress(phase, st.loop if loop is None else loop, done, total, st.incumbent.value,
+                                      st.feasible)):
                 raise _Stopped
 
     # -- the algorithm ------------------------------------------------------------
@@ -272,7 +274,7 @@ class CullingSolver:
                 sw.pos = end
             if sw.pos == self.N:
                 self._close_loop()
-            self._progress("sweep", sw.pos, self.N)
+            self._progress("sweep", sw.pos, self.N, loop=st.pending.loop)  # the loop swept, also once closed
 
     def _swept(self, culled: int, evaluations: int, best: float, best_index: int, nu: int, nn: int) -> None:
         """Add one part of the sweep (a unit of work): culls (5.7), evaluations, the best bound (5.8).

@@ -146,6 +146,8 @@ class RayExecutor:
     each call of a restart (``setup``, then ``restore`` of the last commit), gets a fresh one.
 
     Attributes:
+        directory: the checkpoint directory (``driver.json`` and the shard files).
+        layout: the shards' design ranges [a, b), in index order (set by :meth:`start`).
         actors: the actor handles, shard k's at index k (``ray.kill`` one to test recovery).
         restarts: actors started again (dead or stalled), over the run.
         stats: per-loop wall time, round trips, bytes sent and received (pickled arguments and
