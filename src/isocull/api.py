@@ -6,9 +6,10 @@ runs studies through these three functions::
     import isocull
     res = isocull.cull(isocull.load_study("examples/elbow-actuators.toml"))
 
-``backend="local"`` (the default) runs the culling solver in this process; ``backend="ray"`` runs
-the same solver with the design state sharded over Ray actors (:mod:`isocull.search.ray`), with
-the same result bit for bit. The backend is chosen and its options checked in :func:`cull` alone.
+``backend="local"`` (the default) runs the culling solver with the design state in this process;
+``backend="ray"`` runs the same solver with the design state sharded over Ray actors
+(:mod:`isocull.search.ray`), with the same result bit for bit. The backend's options are checked in
+:func:`cull`, and its executor made by :func:`isocull.search.executor_for`.
 
 The local indices of a batch of matrices (κ, the GII of a sample, :mod:`isocull.engine.indices`) are
 re-exported here too, for comparisons such as Fig 3.3's.
@@ -22,6 +23,7 @@ from typing import Any
 from isocull.engine.indices import condition_number, extreme_singular_values, gii, inverse_condition
 from isocull.errors import StudyError
 from isocull.result import Result
+from isocull.search import BACKENDS, executor_for
 from isocull.search.culling import Callback, CullingSolver
 from isocull.search.exhaustive import exhaustive as _exhaustive
 from isocull.study import Problem, Study
@@ -29,24 +31,11 @@ from isocull.study import Problem, Study
 __all__ = ["BACKENDS", "condition_number", "cull", "exhaustive", "extreme_singular_values", "gii", "inverse_condition",
            "problem_of", "solve"]
 
-#: The backends :func:`cull` runs on.
-BACKENDS = ("local", "ray")
 
 
 def problem_of(study: Study | Problem) -> Problem:
     """The :class:`Problem` of a study (built: robot, design space, workspace, scaling), or the problem itself."""
     return study if isinstance(study, Problem) else Problem.from_study(study)
-
-
-def _check_backend(backend: str, address: str | None, workers: int | None) -> None:
-    if backend not in BACKENDS:
-        raise StudyError("backend", backend, "unknown backend; known: " + ", ".join(BACKENDS))
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise StudyError("workers", workers, "must be an integer ≥ 1")
-    if backend == "local":
-        for name, value in (("address", address), ("workers", workers)):
-            if value is not None:
-                raise StudyError(name, value, "applies to the ray backend only (--backend ray)")
 
 
 def cull(study: Study | Problem, *, callback: Callback | None = None, checkpoint: str | Path | None = None,
@@ -68,14 +57,12 @@ def cull(study: Study | Problem, *, callback: Callback | None = None, checkpoint
         StudyError: an unknown backend, workers < 1, ray options with the local backend, or the ray
             backend without ray installed.
     """
-    _check_backend(backend, address, workers)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise StudyError("workers", workers, "must be an integer ≥ 1")
     problem = problem_of(study)
-    if backend == "ray":
-        from isocull.search.ray import RaySolver
-
-        return RaySolver(problem, workers=workers, address=address, checkpoint=checkpoint, callback=callback).run()
-    return CullingSolver(problem, checkpoint=checkpoint, checkpoint_interval=checkpoint_interval,
-                         callback=callback).run()
+    executor = executor_for(backend, problem, checkpoint=checkpoint, checkpoint_interval=checkpoint_interval,
+                            address=address, workers=workers)
+    return CullingSolver(problem, executor, callback=callback).run()
 
 
 def exhaustive(study: Study | Problem, *, callback: Callback | None = None, values_out: Any = None) -> Result:

@@ -370,7 +370,7 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
 
 
 def _bench_distributed(quick: bool) -> dict[str, Any]:
-    """The ray backend's speed-up, messages and model (:func:`isocull.search.ray.bench_ray`; issue 13),
+    """The ray backend's speed-up, messages and model (:func:`isocull.bench.ray.bench_ray`; issue 13),
     skipped in ``--quick`` and without the ``ray`` extra."""
     if quick:
         return {"skipped": "--quick"}
@@ -378,6 +378,6 @@ def _bench_distributed(quick: bool) -> dict[str, Any]:
         import ray  # noqa: F401
     except ImportError:
         return {"skipped": "ray is not installed: pip install 'isocull[ray]'"}
-    from isocull.search.ray import bench_ray
+    from isocull.bench.ray import bench_ray
 
     return bench_ray()

@@ -239,7 +239,7 @@ def main_view(args: argparse.Namespace) -> int:
     try:
         from isocull.haptics.sim.session import Simulation as SessionSimulation
     except ImportError as exc:
-        print(f"warning: the simulated device is not available (isocull.haptics.loop: {exc}); "
+        print(f"warning: the simulated device is not available (isocull.haptics.sim.session: {exc}); "
               "using the kinematic stand-in: the pen follows the hand, a floor at y = -9 cm pushes back "
               "at 3 N/cm", file=sys.stderr)
         sim: viewer.Simulation = viewer.KinematicSimulation(env)
