@@ -33,6 +33,7 @@ class Flags(NamedTuple):
     frame: int  #: FRAME_BASE, FRAME_PLANAR or FRAME_SPATIAL (:mod:`isocull.model.scaling`)
     certificates: int  #: 1: decide threshold tests by certificates where they suffice
     tail: int  #: start of the design program's tail (:attr:`~isocull.model.designspace.DesignSpace.tail_pc`), −1: none
+    general: int  #: 1: a full task matrix T(x) (:attr:`~isocull.model.scaling.Normalization.general`)
     alpha: float  #: S'_R's planar angle α (radians)
 
 
@@ -63,7 +64,7 @@ def inputs_of(problem) -> EngineInputs:
     slots, sizes, offs, vals = d.kernel_arrays()
     flags = Flags(int(nm.convention), int(problem.rows), int(problem.cols), int(problem.index_kind),
                   int(problem.study.augmented), int(nm.frame_column), int(nm.scaled), int(nm.diagonal), int(nm.frame),
-                  int(problem.study.search.certificates), int(d.tail_pc), float(nm.alpha))
+                  int(problem.study.search.certificates), int(d.tail_pc), int(nm.general), float(nm.alpha))
     return EngineInputs(slots, sizes, offs, vals, np.ascontiguousarray(d.template), ws.points, nm.sj_slot, nm.sj_fixed,
                         np.ascontiguousarray(nm.T), np.ascontiguousarray(nm.task, dtype=np.float64), flags, d.code,
                         d.consts, ws.order, np.ascontiguousarray(d.tail_table), d.tail_table_slots)
@@ -72,14 +73,13 @@ def inputs_of(problem) -> EngineInputs:
 def shape_of(inputs: EngineInputs) -> Shape:
     """The design matrix's shape, and whether its T is general (not none or diagonal in the base frame)."""
     f = inputs.flags
-    general = f.scaled != 0 and not (f.diagonal != 0 and f.frame == FRAME_BASE)
-    return Shape(int(f.m), int(f.n), bool(general))
+    return Shape(int(f.m), int(f.n), bool(f.general))
 
 
 def _sample() -> EngineInputs:
     i1, f1 = np.zeros(1, dtype=np.int64), np.zeros(1)
     return EngineInputs(i1, i1, i1, f1, f1, np.zeros((1, 1)), i1, f1, np.zeros((1, 1)), f1,
-                        Flags(0, 1, 1, 0, 0, -1, 0, 1, FRAME_BASE, 0, -1, 0.0), i1, f1, i1, np.zeros((1, 1)), i1)
+                        Flags(0, 1, 1, 0, 0, -1, 0, 1, FRAME_BASE, 0, -1, 0, 0.0), i1, f1, i1, np.zeros((1, 1)), i1)
 
 
 #: The Numba type of every problem's EngineInputs (tests/test_cache.py): a task's signature is known once the
