@@ -121,7 +121,8 @@ def load_cached(fn, sig) -> bool:
 def kernel_ref_type(shape_type):
     """The type of a task's ``kref`` argument, the robot kernel and the shape's general SVD path."""
     if PLAIN:
-        return types.Tuple((KERNEL_TYPE, types.FunctionType(sv_signature(shape_type))))
+        with compiling():  # a tuple of function types: Numba's experimental-feature warning, expected here
+            return types.Tuple((KERNEL_TYPE, types.FunctionType(sv_signature(shape_type))))
     return _intrinsics.KERNEL_REF
 
 
