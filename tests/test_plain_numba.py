@@ -15,9 +15,9 @@ import pytest
 from test_cull_equals_exhaustive import MATRICES, random_study
 
 HERE = Path(__file__).resolve().parent
-# 2 × 2 problems (with and without a general task matrix) and one 3 × 3 and one 6 × 6 (its certificates):
-# the shapes compile anew in plain mode (no disk-cache stamps are shared with the default mode)
-SEEDS = [s for s in range(40) if MATRICES[s % len(MATRICES)] == "m2"][:24] + [8, 9]
+# 2 × 2 problems (with and without a general task matrix) and a 6 × 6 one (its certificates and the general
+# SVD path): each shape compiles anew in plain mode (≈ 40 s on 2 cores), so the set is kept to these
+SEEDS = [s for s in range(40) if MATRICES[s % len(MATRICES)] == "m2"][:24] + [9]
 STUDIES = ["table-4.1-row1"]
 
 _SCRIPT = """
