@@ -412,4 +412,6 @@ def test_drawing_uses_no_plotting_library():
             "    c = get_robot(n); c.lines(dict(c.defaults), dict.fromkeys(c.pose, 0.0))\n"
             "assert 'matplotlib' not in sys.modules, 'matplotlib imported'\n")
     src = str(Path(isocull.__file__).resolve().parents[1])  # this checkout's isocull, not an installed one
-    subprocess.run([sys.executable, "-c", code], check=True, env={**os.environ, "PYTHONPATH": src})
+    r = subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": src}, capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
