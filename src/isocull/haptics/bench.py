@@ -14,27 +14,14 @@ import numpy as np
 from numba import njit
 
 from isocull.errors import StudyError
-from isocull.haptics.control import ControllerParams, actuate, init, measure
-from isocull.haptics.environments.box import box_command
+from isocull.haptics.control import ControllerParams, init
+from isocull.haptics.environments.box import box_cycle as step
 from isocull.haptics.pen import HOME, PenDesign
-from isocull.haptics.protocol import CMD_WIDTH, THESIS_BOX_GAINS
+from isocull.haptics.protocol import THESIS_BOX_GAINS
 
 __all__ = ["bench_step", "step"]
 
 _P_PERIOD = 0  # ControllerParams.to_array()[0]
-
-
-@njit(cache=True, error_model="numpy")
-def step(state, p, geo, q, t, lo, hi, gains):
-    """One full fast cycle against §8.6's stiff box: :func:`measure`, :func:`box_command`, :func:`actuate`.
-
-    Returns:
-        (new state, tau (6,) N·cm).
-    """
-    state, sense = measure(state, p, geo, q, t)
-    cmd = np.zeros((2, CMD_WIDTH))
-    box_command(lo, hi, gains, sense.t1, sense.t2, cmd)
-    return actuate(state, p, cmd)
 
 
 @njit(cache=True, error_model="numpy")

@@ -134,19 +134,48 @@ class Controller:
         self.p = params.to_array()
         self.geo = geo
         self._free = np.zeros((2, CMD_WIDTH))
-        self.sense: Sense | None = None
-        self.cmd = self._free
+        self._sense: Sense | None = None
+        self._cmd: NDArray[np.float64] | None = self._free
+        self._t = 0.0
         self.tau = np.zeros(6)
+        # an environment with a compiled hook (``cycle``: measure, command and actuate in one compiled call, the
+        # stiff box's) runs through it; decided here, once, so the tick has no branch on the environment
+        self._hook = getattr(env, "cycle", None)
+        self._step = self._generic if self._hook is None else self._compiled
 
     def start(self, q: ArrayLike, t: float) -> None:
         """The controller's state at joints q, time t (:func:`~isocull.haptics.control.init`)."""
         self.state = control.init(self.p, self.geo, q, t)
 
     def __call__(self, q: NDArray[np.float64], t: float) -> NDArray[np.float64]:
-        self.state, self.sense = control.measure(self.state, self.p, self.geo, q, t)
-        self.cmd = self.env.command(self.sense) if self.env is not None else self._free
-        self.state, self.tau = control.actuate(self.state, self.p, self.cmd)
+        return self._step(q, t)
+
+    def _generic(self, q: NDArray[np.float64], t: float) -> NDArray[np.float64]:
+        self.state, self._sense = control.measure(self.state, self.p, self.geo, q, t)
+        self._cmd = self.env.command(self._sense) if self.env is not None else self._free
+        self.state, self.tau = control.actuate(self.state, self.p, self._cmd)
         return self.tau
+
+    def _compiled(self, q: NDArray[np.float64], t: float) -> NDArray[np.float64]:
+        self.state, self.tau = self._hook(self.state, self.p, self.geo, q, t)
+        self._sense, self._cmd, self._t = None, None, t
+        return self.tau
+
+    @property
+    def sense(self) -> Sense | None:
+        """This cycle's :class:`~isocull.haptics.protocol.Sense` (after a compiled hook: read off the state, as
+        measure returns it)."""
+        if self._sense is None and self._hook is not None and hasattr(self, "state"):
+            s = self.state
+            self._sense = Sense(self._t, s.tips[0].copy(), s.tips[1].copy(), s.vel[0].copy(), s.vel[1].copy())
+        return self._sense
+
+    @property
+    def cmd(self) -> NDArray[np.float64]:
+        """This cycle's command (2, CMD_WIDTH) (after a compiled hook: the environment's for :attr:`sense`)."""
+        if self._cmd is None:
+            self._cmd = self.env.command(self.sense).copy()
+        return self._cmd
 
     def reaction(self) -> NDArray[np.float64]:
         """(2, 3) the reaction force at each tip this cycle (N): the commanded force less the gravity compensation."""

@@ -4,7 +4,7 @@ The box's interior [lo, hi] holds the tips; a tip outside the interior on an axi
 wall and gets x_e = clamp(x, lo, hi) − x with mask 1 on that axis, both tips with the same PD+B
 gains (§8.6: :data:`~isocull.haptics.protocol.STIFF_BOX`), braking on, no extra force. The
 command is filled by the compiled :func:`box_command` (also called inside
-:func:`isocull.haptics.bench.step`), so :class:`StiffBox` is an
+:func:`box_cycle`, the box's compiled hook, which :func:`isocull.haptics.bench.step` times), so :class:`StiffBox` is an
 :class:`~isocull.haptics.protocol.Environment` like the pencil, the scalpel and the excavator.
 """
 
@@ -16,9 +16,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from isocull.haptics.control import actuate, measure
 from isocull.haptics.protocol import CMD_BRAKE, CMD_FEXT, CMD_KP_H, CMD_MASK, CMD_WIDTH, CMD_XE, THESIS_BOX_GAINS, Sense
 
-__all__ = ["StiffBox", "box_command"]
+__all__ = ["StiffBox", "box_command", "box_cycle"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -40,6 +41,21 @@ def box_command(lo, hi, gains, t1, t2, cmd):
         for k in range(6):
             cmd[i, CMD_KP_H + k] = gains[k]
         cmd[i, CMD_BRAKE] = 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def box_cycle(state, p, geo, q, t, lo, hi, gains):
+    """One full fast cycle against the box in one compiled call: :func:`~isocull.haptics.control.measure`,
+    :func:`box_command`, :func:`~isocull.haptics.control.actuate` — the same operations as the three calls
+    (so the same numbers), without two round trips of the controller's state through Python.
+
+    Returns:
+        (new state, tau (6,) N·cm).
+    """
+    state, sense = measure(state, p, geo, q, t)
+    cmd = np.zeros((2, CMD_WIDTH))
+    box_command(lo, hi, gains, sense.t1, sense.t2, cmd)
+    return actuate(state, p, cmd)
 
 
 class StiffBox:
@@ -72,6 +88,12 @@ class StiffBox:
         """One 1 kHz cycle: :func:`box_command` for the sensed tips (the array is reused each cycle)."""
         box_command(self.lo, self.hi, self.gains, sense.t1, sense.t2, self._cmd)
         return self._cmd
+
+    def cycle(self, state, p: NDArray[np.float64], geo: NDArray[np.float64], q: NDArray[np.float64], t: float):
+        """The controller's whole cycle against the box as one compiled call (:func:`box_cycle`): the
+        environment's compiled hook, which :class:`~isocull.haptics.loop.Controller` uses when an environment
+        has one (chosen when the controller is made, not per tick)."""
+        return box_cycle(state, p, geo, q, t, self.lo, self.hi, self.gains)
 
     def scene(self) -> dict[str, Any]:
         """The box's bounds, for a viewer."""
